@@ -1,0 +1,78 @@
+cmake_minimum_required(VERSION 3.22)
+project(vcmp VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(VCMP_ARCH "native" CACHE STRING "Value for -march (native picks the best the build machine supports)")
+set(VCMP_LANES "" CACHE STRING "Default lane width: 16 (AVX-512), 8 (AVX2) or 1 (scalar); empty = best -march allows")
+option(VCMP_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(VCMP_BUILD_BENCH "Build the micro-benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(VCMP_BUILD_CLI "Build the vcmp command-line tool" ON)
+option(VCMP_BUILD_PYTHON "Build the Python module" OFF)
+
+find_package(xsimd REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(urdfdom REQUIRED)
+find_package(tinyxml2 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+include(GNUInstallDirs)
+set(VCMP_ROBOT_INSTALL_DIR "${CMAKE_INSTALL_FULL_DATADIR}/vcmp/robots")
+
+add_library(vcmp
+  src/math.cpp
+  src/robot/model.cpp
+  src/io/robot_loader.cpp
+)
+add_library(vcmp::vcmp ALIAS vcmp)
+target_include_directories(vcmp PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Debian's xsimd target links a non-existent "xtl" library; xsimd is header-only under /usr/include.
+get_target_property(VCMP_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(vcmp SYSTEM PUBLIC $<BUILD_INTERFACE:${VCMP_XSIMD_INCLUDE}>)
+target_link_libraries(vcmp PUBLIC Eigen3::Eigen PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 nlohmann_json::nlohmann_json)
+if(VCMP_ARCH)
+  target_compile_options(vcmp PUBLIC -march=${VCMP_ARCH})
+endif()
+if(VCMP_LANES)
+  target_compile_definitions(vcmp PUBLIC VCMP_DEFAULT_LANES=${VCMP_LANES})
+endif()
+target_compile_definitions(vcmp PRIVATE
+  VCMP_SOURCE_ROBOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/robots"
+  VCMP_INSTALL_ROBOT_DIR="${VCMP_ROBOT_INSTALL_DIR}")
+target_compile_options(vcmp PRIVATE -Wall -Wextra)
+set_target_properties(vcmp PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(VCMP_BUILD_CLI)
+  find_package(CLI11 REQUIRED)
+  add_executable(vcmp_cli apps/vcmp/main.cpp)
+  set_target_properties(vcmp_cli PROPERTIES OUTPUT_NAME vcmp)
+  target_link_libraries(vcmp_cli PRIVATE vcmp CLI11::CLI11 nlohmann_json::nlohmann_json)
+  install(TARGETS vcmp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+if(VCMP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VCMP_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# ---- install and package config ----------------------------------------------------------
+install(TARGETS vcmp EXPORT vcmpTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/vcmp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY robots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vcmp/robots)
+install(EXPORT vcmpTargets NAMESPACE vcmp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vcmp)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/vcmpConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/vcmpConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vcmp)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/vcmpConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/vcmpConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/vcmpConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vcmp)

@@ -1,0 +1,278 @@
+// Thin SIMD adapter over xsimd: one robot configuration per lane.
+// Lane types: Lanes<16> (AVX-512), Lanes<8> (AVX2), Lanes<1> (plain float); kernels are
+// templates over the lane type, so `double` also works as a one-lane scalar reference.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+#include <utility>
+#include <xsimd/xsimd.hpp>
+
+#ifndef VCMP_DEFAULT_LANES
+#if defined(__AVX512F__)
+#define VCMP_DEFAULT_LANES 16
+#elif defined(__AVX2__)
+#define VCMP_DEFAULT_LANES 8
+#else
+#define VCMP_DEFAULT_LANES 1
+#endif
+#endif
+
+namespace vcmp::simd {
+
+template <int N>
+struct LaneSelect;
+template <>
+struct LaneSelect<1> {
+  using type = float;
+};
+#if defined(__AVX2__)
+template <>
+struct LaneSelect<8> {
+  using type = xsimd::batch<float, xsimd::avx2>;
+};
+#endif
+#if defined(__AVX512F__)
+template <>
+struct LaneSelect<16> {
+  using type = xsimd::batch<float, xsimd::avx512f>;
+};
+#endif
+
+/// Float lanes of width N (1, 8 or 16; 8 and 16 need AVX2 / AVX-512 at build time).
+template <int N>
+using Lanes = typename LaneSelect<N>::type;
+/// The build's default lane type.
+using Default = Lanes<VCMP_DEFAULT_LANES>;
+
+template <class V>
+struct Traits {
+  using scalar = typename V::value_type;
+  using mask = typename V::batch_bool_type;
+  static constexpr int width = static_cast<int>(V::size);
+};
+template <>
+struct Traits<float> {
+  using scalar = float;
+  using mask = bool;
+  static constexpr int width = 1;
+};
+template <>
+struct Traits<double> {
+  using scalar = double;
+  using mask = bool;
+  static constexpr int width = 1;
+};
+
+template <class V>
+using Scalar = typename Traits<V>::scalar;
+template <class V>
+using Mask = typename Traits<V>::mask;
+template <class V>
+inline constexpr int width = Traits<V>::width;
+template <class V>
+inline constexpr bool is_scalar = std::is_floating_point_v<V>;
+
+// ---- construction, memory -------------------------------------------------------------
+template <class V>
+inline V broadcast(Scalar<V> s) {
+  return V(s);
+}
+template <class V>
+inline V load(const Scalar<V>* p) {
+  if constexpr (is_scalar<V>)
+    return *p;
+  else
+    return V::load_unaligned(p);
+}
+template <class V>
+inline void store(Scalar<V>* p, const V& v) {
+  if constexpr (is_scalar<V>)
+    *p = v;
+  else
+    v.store_unaligned(p);
+}
+template <class V>
+inline Scalar<V> lane(const V& v, int i) {
+  if constexpr (is_scalar<V>) {
+    (void)i;
+    return v;
+  } else {
+    alignas(64) Scalar<V> buf[width<V>];
+    v.store_aligned(buf);
+    return buf[i];
+  }
+}
+template <class V>
+inline void set_lane(V& v, int i, Scalar<V> s) {
+  if constexpr (is_scalar<V>) {
+    (void)i;
+    v = s;
+  } else {
+    alignas(64) Scalar<V> buf[width<V>];
+    v.store_aligned(buf);
+    buf[i] = s;
+    v = V::load_aligned(buf);
+  }
+}
+
+// ---- arithmetic -------------------------------------------------------------------------
+template <class V>
+inline V fma(const V& a, const V& b, const V& c) {
+  if constexpr (is_scalar<V>)
+    return std::fma(a, b, c);
+  else
+    return xsimd::fma(a, b, c);
+}
+/// c - a*b
+template <class V>
+inline V fnma(const V& a, const V& b, const V& c) {
+  if constexpr (is_scalar<V>)
+    return std::fma(-a, b, c);
+  else
+    return xsimd::fnma(a, b, c);
+}
+template <class V>
+inline V sqrt(const V& a) {
+  if constexpr (is_scalar<V>)
+    return std::sqrt(a);
+  else
+    return xsimd::sqrt(a);
+}
+template <class V>
+inline V abs(const V& a) {
+  if constexpr (is_scalar<V>)
+    return std::abs(a);
+  else
+    return xsimd::abs(a);
+}
+template <class V>
+inline V min(const V& a, const V& b) {
+  if constexpr (is_scalar<V>)
+    return a < b ? a : b;
+  else
+    return xsimd::min(a, b);
+}
+template <class V>
+inline V max(const V& a, const V& b) {
+  if constexpr (is_scalar<V>)
+    return a > b ? a : b;
+  else
+    return xsimd::max(a, b);
+}
+template <class V>
+inline V clamp(const V& a, const V& lo, const V& hi) {
+  return min(max(a, lo), hi);
+}
+template <class V>
+inline std::pair<V, V> sincos(const V& a) {
+  if constexpr (is_scalar<V>)
+    return {std::sin(a), std::cos(a)};
+  else
+    return xsimd::sincos(a);
+}
+template <class V>
+inline V atan2(const V& y, const V& x) {
+  if constexpr (is_scalar<V>)
+    return std::atan2(y, x);
+  else
+    return xsimd::atan2(y, x);
+}
+template <class V>
+inline V acos(const V& a) {
+  if constexpr (is_scalar<V>)
+    return std::acos(a);
+  else
+    return xsimd::acos(a);
+}
+template <class V>
+inline Scalar<V> reduce_add(const V& a) {
+  if constexpr (is_scalar<V>)
+    return a;
+  else
+    return xsimd::hadd(a);
+}
+template <class V>
+inline Scalar<V> reduce_max(const V& a) {
+  Scalar<V> m = lane(a, 0);
+  for (int i = 1; i < width<V>; ++i) m = std::max(m, lane(a, i));
+  return m;
+}
+
+// ---- masks ------------------------------------------------------------------------------
+template <class V>
+inline V select(const Mask<V>& m, const V& a, const V& b) {
+  if constexpr (is_scalar<V>)
+    return m ? a : b;
+  else
+    return xsimd::select(m, a, b);
+}
+template <class M>
+inline bool any(const M& m) {
+  if constexpr (std::is_same_v<M, bool>)
+    return m;
+  else
+    return xsimd::any(m);
+}
+template <class M>
+inline bool all(const M& m) {
+  if constexpr (std::is_same_v<M, bool>)
+    return m;
+  else
+    return xsimd::all(m);
+}
+template <class V>
+inline Mask<V> mask_true() {
+  if constexpr (is_scalar<V>)
+    return true;
+  else
+    return Mask<V>(true);
+}
+template <class V>
+inline Mask<V> mask_false() {
+  if constexpr (is_scalar<V>)
+    return false;
+  else
+    return Mask<V>(false);
+}
+/// Bit i set where lane i of the mask is true.
+template <class V>
+inline std::uint32_t bits(const Mask<V>& m) {
+  if constexpr (is_scalar<V>) {
+    return m ? 1u : 0u;
+  } else {
+    constexpr int n = width<V>;
+    alignas(64) bool buf[n];
+    m.store_aligned(buf);
+    std::uint32_t out = 0;
+    for (int i = 0; i < n; ++i) out |= static_cast<std::uint32_t>(buf[i]) << i;
+    return out;
+  }
+}
+template <class V>
+inline bool mask_lane(const Mask<V>& m, int i) {
+  return (bits<V>(m) >> i) & 1u;
+}
+/// Lane i true where bit i of b is set.
+template <class V>
+inline Mask<V> from_bits(std::uint32_t b) {
+  if constexpr (is_scalar<V>) {
+    return (b & 1u) != 0;
+  } else {
+    constexpr int n = width<V>;
+    alignas(64) bool buf[n];
+    for (int i = 0; i < n; ++i) buf[i] = (b >> i) & 1u;
+    return Mask<V>::load_aligned(buf);
+  }
+}
+/// Lane i holds i.
+template <class V>
+inline V iota() {
+  alignas(64) Scalar<V> buf[width<V>];
+  for (int i = 0; i < width<V>; ++i) buf[i] = static_cast<Scalar<V>>(i);
+  return load<V>(buf);
+}
+
+}  // namespace vcmp::simd

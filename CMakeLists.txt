@@ -24,11 +24,9 @@ find_package(nlohmann_json REQUIRED)
 include(GNUInstallDirs)
 set(VCMP_ROBOT_INSTALL_DIR "${CMAKE_INSTALL_FULL_DATADIR}/vcmp/robots")
 
-add_library(vcmp
-  src/math.cpp
-  src/robot/model.cpp
-  src/io/robot_loader.cpp
-)
+# Every .cpp under src/ belongs to the library (one folder per concept).
+file(GLOB_RECURSE VCMP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(vcmp ${VCMP_SOURCES})
 add_library(vcmp::vcmp ALIAS vcmp)
 target_include_directories(vcmp PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -51,7 +49,9 @@ set_target_properties(vcmp PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(VCMP_BUILD_CLI)
   find_package(CLI11 REQUIRED)
-  add_executable(vcmp_cli apps/vcmp/main.cpp)
+  # One file per subcommand under apps/vcmp/, each registering itself (see command.hpp).
+  file(GLOB VCMP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/vcmp/*.cpp)
+  add_executable(vcmp_cli ${VCMP_CLI_SOURCES})
   set_target_properties(vcmp_cli PROPERTIES OUTPUT_NAME vcmp)
   target_link_libraries(vcmp_cli PRIVATE vcmp CLI11::CLI11 nlohmann_json::nlohmann_json)
   install(TARGETS vcmp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

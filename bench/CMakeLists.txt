@@ -1,1 +1,18 @@
-
+# Micro-benchmarks (Google Benchmark): `cmake --build build --target bench` builds vcmp_microbench.
+# Not run by the tests. Every bench/*.cpp is part of the one binary.
+find_package(benchmark REQUIRED)
+find_package(ompl QUIET)
+file(GLOB VCMP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(NOT VCMP_BENCH_SOURCES)
+  return()
+endif()
+add_executable(vcmp_microbench EXCLUDE_FROM_ALL ${VCMP_BENCH_SOURCES})
+target_link_libraries(vcmp_microbench PRIVATE vcmp benchmark::benchmark benchmark::benchmark_main)
+get_filename_component(VCMP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+target_compile_definitions(vcmp_microbench PRIVATE VCMP_SHARED_DIR="${VCMP_SHARED_DIR}")
+if(ompl_FOUND)
+  target_include_directories(vcmp_microbench SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(vcmp_microbench PRIVATE ${OMPL_LIBRARIES})
+  target_compile_definitions(vcmp_microbench PRIVATE VCMP_HAVE_OMPL=1)
+endif()
+add_custom_target(bench DEPENDS vcmp_microbench)

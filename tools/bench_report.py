@@ -1,0 +1,188 @@
+#!/usr/bin/python3
+"""Summarizes a `vcmp bench` run: DIR/results.jsonl -> DIR/summary.json, DIR/report.md, DIR/cdf.png, DIR/cdf.svg.
+
+Each record of results.jsonl has at least: suite, planner, index, obstacles, solved, valid, planning_time_ns,
+iterations, path_cost, simplified_cost. A run counts as a success only when it is solved and its path is valid.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+from collections import defaultdict
+
+
+def percentile(sorted_values, p):
+    if not sorted_values:
+        return None
+    k = (len(sorted_values) - 1) * p
+    lo, hi = math.floor(k), math.ceil(k)
+    return sorted_values[lo] + (sorted_values[hi] - sorted_values[lo]) * (k - lo)
+
+
+def stats(times_ms):
+    t = sorted(times_ms)
+    if not t:
+        return {"mean_ms": None, "q1_ms": None, "median_ms": None, "q3_ms": None, "p95_ms": None}
+    return {
+        "mean_ms": sum(t) / len(t),
+        "q1_ms": percentile(t, 0.25),
+        "median_ms": percentile(t, 0.5),
+        "q3_ms": percentile(t, 0.75),
+        "p95_ms": percentile(t, 0.95),
+    }
+
+
+def load(path):
+    records = []
+    with open(path) as f:
+        for n, line in enumerate(f, 1):
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError as e:
+                sys.exit(f"{path}:{n}: not JSON: {e}")
+    return records
+
+
+def ok(r):
+    return bool(r.get("solved")) and bool(r.get("valid"))
+
+
+def summarize(records, reference):
+    groups = defaultdict(list)
+    for r in records:
+        groups[(r.get("suite", "problems"), r["planner"])].append(r)
+    suites = sorted({s for s, _ in groups})
+    planners = sorted({p for _, p in groups}, key=lambda p: (p != reference, p))
+    out = {"reference": reference, "suites": {}}
+    for suite in suites:
+        rows = []
+        bins = sorted({r.get("obstacles", 0) for (s, _), rs in groups.items() if s == suite for r in rs})
+        for planner in planners:
+            rs = groups.get((suite, planner), [])
+            if not rs:
+                continue
+            for b in [None] + (bins if len(bins) > 1 else []):
+                sel = [r for r in rs if b is None or r.get("obstacles", 0) == b]
+                good = [r for r in sel if ok(r)]
+                row = {"planner": planner, "bin": "all" if b is None else b, "attempted": len(sel), "succeeded": len(good),
+                       "success_rate": len(good) / len(sel) if sel else 0.0}
+                row.update(stats([r["planning_time_ns"] / 1e6 for r in good]))
+                costs = [r.get("simplified_cost") for r in good if r.get("simplified_cost") is not None]
+                row["mean_simplified_cost"] = sum(costs) / len(costs) if costs else None
+                if planner != reference and (suite, reference) in groups and b is None:
+                    ref = {r["index"]: r for r in groups[(suite, reference)] if ok(r)}
+                    both = [(r, ref[r["index"]]) for r in good if r["index"] in ref]
+                    if both:
+                        mine = sorted(r["planning_time_ns"] for r, _ in both)
+                        theirs = sorted(q["planning_time_ns"] for _, q in both)
+                        row["both_solved"] = len(both)
+                        row["speedup_of_reference_median"] = percentile(mine, 0.5) / max(percentile(theirs, 0.5), 1)
+                        row["speedup_of_reference_mean"] = (sum(mine) / len(mine)) / max(sum(theirs) / len(theirs), 1)
+                rows.append(row)
+        out["suites"][suite] = rows
+    return out
+
+
+def fmt(v, digits=3):
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def report_md(summary, meta):
+    lines = ["# Benchmark report", ""]
+    for k, v in meta.items():
+        lines.append(f"- {k}: {v}")
+    lines.append("")
+    ref = summary["reference"]
+    for suite, rows in summary["suites"].items():
+        lines += [f"## {suite}", "",
+                  "| planner | bin | success | mean ms | Q1 ms | median ms | Q3 ms | p95 ms | "
+                  f"speed-up of {ref} (median / mean, both solved) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            sp = "—"
+            if "both_solved" in r:
+                sp = f"{fmt(r['speedup_of_reference_median'])}x / {fmt(r['speedup_of_reference_mean'])}x (n={r['both_solved']})"
+            lines.append(f"| {r['planner']} | {r['bin']} | {r['succeeded']}/{r['attempted']} ({100 * r['success_rate']:.0f}%) | "
+                         f"{fmt(r['mean_ms'])} | {fmt(r['q1_ms'])} | {fmt(r['median_ms'])} | {fmt(r['q3_ms'])} | "
+                         f"{fmt(r['p95_ms'])} | {sp} |")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def plot(records, out_dir):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    suites = sorted({r.get("suite", "problems") for r in records})
+    fig, axes = plt.subplots(1, len(suites), figsize=(5.5 * len(suites), 4.2), squeeze=False)
+    for ax, suite in zip(axes[0], suites):
+        rs = [r for r in records if r.get("suite", "problems") == suite]
+        planners = sorted({r["planner"] for r in rs})
+        bins = sorted({r.get("obstacles", 0) for r in rs})
+        binned = len(bins) > 1 and len(bins) <= 4
+        styles = ["-", "--", ":", "-."]
+        for pi, planner in enumerate(planners):
+            for bi, b in enumerate(bins if binned else [None]):
+                sel = [r for r in rs if r["planner"] == planner and (b is None or r.get("obstacles", 0) == b)]
+                if not sel:
+                    continue
+                t = sorted(r["planning_time_ns"] / 1e6 for r in sel if ok(r))
+                if not t:
+                    continue
+                y = [(i + 1) / len(sel) for i in range(len(t))]
+                label = planner if b is None else f"{planner}, {b} obstacles"
+                ax.step(t, y, where="post", color=f"C{pi}", linestyle=styles[bi % len(styles)], label=label)
+        ax.set_xscale("log")
+        ax.set_ylim(0, 1.02)
+        ax.set_xlabel("planning time (ms, log)")
+        ax.set_ylabel("fraction solved")
+        ax.set_title(suite)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(out_dir, f"cdf.{ext}"), dpi=130)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("dir")
+    ap.add_argument("--reference", default="vcmp", help="planner the speed-ups are relative to")
+    ap.add_argument("--no-plot", action="store_true")
+    args = ap.parse_args()
+    path = os.path.join(args.dir, "results.jsonl")
+    if not os.path.exists(path):
+        sys.exit(f"{path}: no such file")
+    records = load(path)
+    if not records:
+        sys.exit(f"{path}: no records")
+    for n, r in enumerate(records, 1):
+        for key in ("planner", "index", "solved", "valid", "planning_time_ns"):
+            if key not in r:
+                sys.exit(f"{path}: record {n} has no '{key}'")
+    meta = {}
+    meta_path = os.path.join(args.dir, "meta.json")
+    if os.path.exists(meta_path):
+        with open(meta_path) as f:
+            meta = json.load(f)
+    summary = summarize(records, args.reference)
+    summary["meta"] = meta
+    with open(os.path.join(args.dir, "summary.json"), "w") as f:
+        json.dump(summary, f, indent=2)
+    with open(os.path.join(args.dir, "report.md"), "w") as f:
+        f.write(report_md(summary, meta))
+    if not args.no_plot:
+        plot(records, args.dir)
+
+
+if __name__ == "__main__":
+    main()

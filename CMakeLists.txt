@@ -13,7 +13,7 @@ set(VCMP_LANES "" CACHE STRING "Default lane width: 16 (AVX-512), 8 (AVX2) or 1 
 option(VCMP_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(VCMP_BUILD_BENCH "Build the micro-benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(VCMP_BUILD_CLI "Build the vcmp command-line tool" ON)
-option(VCMP_BUILD_PYTHON "Build the Python module" OFF)
+option(VCMP_BUILD_PYTHON "Build the Python module (needs pybind11)" ON)
 
 find_package(xsimd REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
@@ -63,6 +63,9 @@ if(VCMP_BUILD_TESTS)
 endif()
 if(VCMP_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(VCMP_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # ---- install and package config ----------------------------------------------------------

@@ -1,0 +1,123 @@
+// Bidirectional RRT-Connect over batched validity and projection; constrained when the space is.
+//
+// Constrained extend (two-stage): steer a range-limited step toward the sample, project that point
+// and lanes-1 Gaussian perturbations of it at once, keep the first converged, valid candidate
+// within twice the step; then build the edge: project points placed along it all at once, check
+// neighbour spacing, and bisect gaps (interpolate, project, check, in batches) until every gap is
+// within the resolution. The edge's dense points are stored, so a path is dense on the manifold.
+// One-stage variant: the points along the edge to the unprojected steer point are projected.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vcmp/planning/rng.hpp"
+#include "vcmp/planning/space.hpp"
+
+namespace vcmp::planning {
+
+struct PlannerSettings {
+  double range = 0.5;           // longest extension step (joint-space Euclidean distance)
+  double resolution = 0.05;     // largest gap between consecutive dense waypoints
+  long max_iterations = 20000;  // RRT-Connect iterations (samples)
+  double time_limit = 10.0;     // seconds of planning (simplification not counted)
+  std::uint64_t seed = 1;
+  bool two_stage = true;        // false: one-stage extend (ablation)
+  double perturbation = 0.3;    // Gaussian std. dev. of candidate perturbations, as a fraction of the step
+  double spacing_factor = 2.0;  // after projection, neighbours may be at most this times the placed spacing apart
+  double refine_ratio = 0.75;   // a bisection point must be within this fraction of its gap from both ends
+  int max_edge_points = 2000;   // an edge needing more dense points is rejected
+  bool dynamic_domain = false;  // dynamic-domain sampling
+  double domain_radius = 0.5;   // radius given to a node whose extension failed
+  double domain_alpha = 0.1;    // growth of a node's radius after a successful extension
+  bool balance = true;          // extend the smaller tree
+  bool simplify = true;         // shortcut the path
+  int simplify_attempts = 200;
+  /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
+  void check() const;
+};
+
+enum class Status { Solved, IterationLimit, TimeLimit, StartInvalid, GoalInvalid };
+const char* to_string(Status s);
+
+struct PlanResult {
+  Status status = Status::IterationLimit;
+  bool solved() const { return status == Status::Solved; }
+  std::string reason;                           // why unsolved
+  std::vector<std::vector<double>> path;        // dense raw path
+  std::vector<std::vector<double>> simplified;  // dense simplified path (== path if not simplified)
+  long iterations = 0;
+  std::int64_t planning_time_ns = 0, simplify_time_ns = 0;
+  std::size_t nodes = 0;
+  double cost = 0, simplified_cost = 0;  // joint-space length
+};
+
+/// Joint-space length of a path.
+double path_cost(const std::vector<std::vector<double>>& path);
+
+/// Result of an independent path check.
+struct PathCheck {
+  bool ok = true;
+  std::string message;  // first violation
+  double worst_residual = 0;
+  double largest_gap = 0;
+};
+/// Re-checks a path in double precision: every waypoint against bounds, constraints and
+/// validity (space.violation), every gap against the resolution, and every point interpolated
+/// at the resolution between waypoints against bounds and validity; require_dense (constrained
+/// paths): a gap above the resolution is a violation. Endpoints optional.
+PathCheck check_path(PointChecker& space, const std::vector<std::vector<double>>& path, double resolution, bool require_dense,
+                     const std::vector<double>* start = nullptr, const std::vector<double>* goal = nullptr);
+
+template <class V>
+class Planner {
+ public:
+  Planner(std::unique_ptr<Space<V>> space, PlannerSettings settings);
+  /// Plans from start to goal (both must be valid and on the manifold). Deterministic per seed.
+  PlanResult plan(const std::vector<double>& start, const std::vector<double>& goal);
+  Space<V>& space() { return *space_; }
+  const PlannerSettings& settings() const { return s_; }
+
+ private:
+  static constexpr int W = simd::width<V>;
+  struct Tree {
+    int dof = 0;
+    std::vector<float> q;    // node-major
+    std::vector<float> soa;  // blocks of W nodes: [block][coord][lane]
+    std::vector<int> parent;
+    std::vector<std::size_t> edge_begin, edge_end;  // dense points after the parent, the node last
+    std::vector<float> edge;
+    std::vector<float> radius;  // dynamic domain
+    int size() const { return static_cast<int>(parent.size()); }
+    const float* node(int i) const { return q.data() + static_cast<std::size_t>(i) * dof; }
+    void clear(int d);
+    int add(const float* x, int par, const std::vector<float>& dense, float r);
+    int nearest(const float* x, float* d2) const;
+  };
+  enum class Extend { Trapped, Advanced, Reached };
+  Extend extend(Tree& t, const float* target, bool target_on_manifold, int& added);
+  /// Dense points strictly after a up to b (last); b is projected too when project_end.
+  bool make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out);
+  /// Validity bits of n <= lanes points (rows of pts).
+  std::uint32_t check_valid(const float* pts, int n);
+  /// Projects n <= lanes points in place; returns converged bits.
+  std::uint32_t project_points(float* pts, int n, bool first_lane);
+  void load_batch(const float* pts, int n);
+  void store_batch(float* pts, int n) const;
+  float dist(const float* a, const float* b) const;
+  std::vector<float> simplify(std::vector<float> path);
+
+  std::unique_ptr<Space<V>> space_;
+  PlannerSettings s_;
+  int dof_ = 0;
+  Rng rng_;
+  Tree trees_[2];
+  std::vector<V> batch_;
+  std::vector<float> scratch_, pts_, mids_, dense_, cand_;
+  std::vector<int> order_, next_order_;
+};
+
+}  // namespace vcmp::planning

@@ -1,0 +1,537 @@
+#include "vcmp/planning/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "vcmp/robot/model.hpp"
+
+namespace vcmp::planning {
+
+namespace {
+[[noreturn]] void bad_setting(const std::string& key, const std::string& why) { throw Error("planner setting '" + key + "' " + why); }
+bool positive(double v) { return std::isfinite(v) && v > 0; }
+}  // namespace
+
+void PlannerSettings::check() const {
+  if (!positive(range)) bad_setting("range", "must be a positive number");
+  if (!positive(resolution)) bad_setting("resolution", "must be a positive number");
+  if (resolution > range)
+    bad_setting("resolution", "(" + std::to_string(resolution) + ") must not exceed 'range' (" + std::to_string(range) + ")");
+  if (max_iterations < 1) bad_setting("max_iterations", "must be at least 1");
+  if (!positive(time_limit)) bad_setting("time_limit", "must be a positive number of seconds");
+  if (!(std::isfinite(perturbation) && perturbation >= 0)) bad_setting("perturbation", "must be >= 0");
+  if (!(std::isfinite(spacing_factor) && spacing_factor >= 1)) bad_setting("spacing_factor", "must be >= 1");
+  if (!(refine_ratio >= 0.5 && refine_ratio < 1)) bad_setting("refine_ratio", "must be in [0.5, 1)");
+  if (max_edge_points < 2) bad_setting("max_edge_points", "must be at least 2");
+  if (!positive(domain_radius)) bad_setting("domain_radius", "must be a positive number");
+  if (!(std::isfinite(domain_alpha) && domain_alpha >= 0 && domain_alpha < 1)) bad_setting("domain_alpha", "must be in [0, 1)");
+  if (simplify_attempts < 0) bad_setting("simplify_attempts", "must be >= 0");
+}
+
+const char* to_string(Status s) {
+  switch (s) {
+    case Status::Solved:
+      return "solved";
+    case Status::IterationLimit:
+      return "iteration limit";
+    case Status::TimeLimit:
+      return "time limit";
+    case Status::StartInvalid:
+      return "start invalid";
+    case Status::GoalInvalid:
+      return "goal invalid";
+  }
+  return "?";
+}
+
+double path_cost(const std::vector<std::vector<double>>& path) {
+  double c = 0;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    double s = 0;
+    for (std::size_t j = 0; j < path[i].size(); ++j) s += (path[i][j] - path[i - 1][j]) * (path[i][j] - path[i - 1][j]);
+    c += std::sqrt(s);
+  }
+  return c;
+}
+
+PathCheck check_path(PointChecker& space, const std::vector<std::vector<double>>& path, double resolution, bool require_dense,
+                     const std::vector<double>* start, const std::vector<double>* goal) {
+  PathCheck r;
+  auto fail = [&](std::string m) {
+    if (r.ok) r.message = std::move(m);
+    r.ok = false;
+  };
+  const std::size_t n = static_cast<std::size_t>(space.dof());
+  if (path.empty()) {
+    fail("path is empty");
+    return r;
+  }
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    if (path[i].size() != n) {
+      fail("waypoint " + std::to_string(i) + " has " + std::to_string(path[i].size()) + " values, expected " + std::to_string(n));
+      return r;
+    }
+  }
+  auto endpoint = [&](const std::vector<double>& want, const std::vector<double>& got, const char* what) {
+    if (want.size() != n) return;
+    double d = 0;
+    for (std::size_t j = 0; j < n; ++j) d = std::max(d, std::abs(want[j] - got[j]));
+    if (d > resolution) fail(std::string("path does not ") + what + " (max coordinate difference " + std::to_string(d) + ")");
+  };
+  if (start) endpoint(*start, path.front(), "begin at the start");
+  if (goal) endpoint(*goal, path.back(), "end at the goal");
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    r.worst_residual = std::max(r.worst_residual, space.residual(path[i].data()));
+    if (auto v = space.violation(path[i].data()); !v.empty()) fail("waypoint " + std::to_string(i) + ": " + v);
+    if (i == 0) continue;
+    double g = 0;
+    for (std::size_t j = 0; j < n; ++j) g += (path[i][j] - path[i - 1][j]) * (path[i][j] - path[i - 1][j]);
+    g = std::sqrt(g);
+    r.largest_gap = std::max(r.largest_gap, g);
+    if (require_dense && g > resolution * (1 + 1e-6))
+      fail("gap between waypoints " + std::to_string(i - 1) + " and " + std::to_string(i) + " is " + std::to_string(g) +
+           ", more than the resolution " + std::to_string(resolution));
+    const int m = static_cast<int>(std::ceil(g / resolution - 1e-9));
+    for (int k = 1; k < m; ++k) {
+      const double t = static_cast<double>(k) / m;
+      for (std::size_t j = 0; j < n; ++j) x[j] = path[i - 1][j] + t * (path[i][j] - path[i - 1][j]);
+      if (auto v = space.invalidity(x.data()); !v.empty())
+        fail("point interpolated between waypoints " + std::to_string(i - 1) + " and " + std::to_string(i) + " (t = " + std::to_string(t) +
+             "): " + v);
+    }
+  }
+  return r;
+}
+
+// ---- tree ---------------------------------------------------------------------------------
+template <class V>
+void Planner<V>::Tree::clear(int d) {
+  dof = d;
+  q.clear();
+  soa.clear();
+  parent.clear();
+  edge_begin.clear();
+  edge_end.clear();
+  edge.clear();
+  radius.clear();
+}
+
+template <class V>
+int Planner<V>::Tree::add(const float* x, int par, const std::vector<float>& dense, float r) {
+  const int i = size();
+  if (i % W == 0) soa.resize(soa.size() + static_cast<std::size_t>(dof) * W, 1e15f);
+  const std::size_t block = static_cast<std::size_t>(i / W) * dof * W;
+  for (int j = 0; j < dof; ++j) {
+    q.push_back(x[j]);
+    soa[block + static_cast<std::size_t>(j) * W + i % W] = x[j];
+  }
+  parent.push_back(par);
+  edge_begin.push_back(edge.size());
+  edge.insert(edge.end(), dense.begin(), dense.end());
+  edge_end.push_back(edge.size());
+  radius.push_back(r);
+  return i;
+}
+
+template <class V>
+int Planner<V>::Tree::nearest(const float* x, float* d2out) const {
+  alignas(64) float buf[W];
+  float best = std::numeric_limits<float>::infinity();
+  int arg = 0;
+  const int blocks = (size() + W - 1) / W;
+  for (int b = 0; b < blocks; ++b) {
+    const float* base = soa.data() + static_cast<std::size_t>(b) * dof * W;
+    V acc(0.0f);
+    for (int j = 0; j < dof; ++j) {
+      const V d = simd::load<V>(base + static_cast<std::size_t>(j) * W) - V(x[j]);
+      acc = simd::fma(d, d, acc);
+    }
+    simd::store(buf, acc);
+    const int lanes = std::min(W, size() - b * W);
+    for (int l = 0; l < lanes; ++l)
+      if (buf[l] < best) {
+        best = buf[l];
+        arg = b * W + l;
+      }
+  }
+  *d2out = best;
+  return arg;
+}
+
+// ---- planner ------------------------------------------------------------------------------
+template <class V>
+Planner<V>::Planner(std::unique_ptr<Space<V>> space, PlannerSettings settings) : space_(std::move(space)), s_(settings) {
+  if (!space_) throw Error("planner: no space");
+  s_.check();
+  dof_ = space_->dof();
+  batch_.resize(dof_);
+  scratch_.resize(static_cast<std::size_t>(dof_) * W);
+}
+
+template <class V>
+float Planner<V>::dist(const float* a, const float* b) const {
+  float s = 0;
+  for (int j = 0; j < dof_; ++j) s += (a[j] - b[j]) * (a[j] - b[j]);
+  return std::sqrt(s);
+}
+
+template <class V>
+void Planner<V>::load_batch(const float* pts, int n) {
+  for (int j = 0; j < dof_; ++j) {
+    float* col = scratch_.data() + static_cast<std::size_t>(j) * W;
+    for (int l = 0; l < W; ++l) col[l] = pts[static_cast<std::size_t>(std::min(l, n - 1)) * dof_ + j];
+    batch_[j] = simd::load<V>(col);
+  }
+}
+
+template <class V>
+void Planner<V>::store_batch(float* pts, int n) const {
+  alignas(64) float col[W];
+  for (int j = 0; j < dof_; ++j) {
+    simd::store(col, batch_[j]);
+    for (int l = 0; l < n; ++l) pts[static_cast<std::size_t>(l) * dof_ + j] = col[l];
+  }
+}
+
+template <class V>
+std::uint32_t Planner<V>::check_valid(const float* pts, int n) {
+  load_batch(pts, n);
+  const std::uint32_t lanes = n >= 32 ? ~0u : ((1u << n) - 1u);
+  return simd::bits<V>(space_->valid(batch_.data())) & lanes;
+}
+
+template <class V>
+std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane) {
+  load_batch(pts, n);
+  const std::uint32_t lanes = n >= 32 ? ~0u : ((1u << n) - 1u);
+  const std::uint32_t ok = simd::bits<V>(space_->project(batch_.data(), first_lane)) & lanes;
+  store_batch(pts, n);
+  return ok;
+}
+
+template <class V>
+bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out) {
+  out.clear();
+  const int n = dof_;
+  const double L = dist(a, b);
+  const double res = s_.resolution;
+  auto full = [](int k) { return k >= 32 ? ~0u : ((1u << k) - 1u); };
+  if (!space_->constrained()) {
+    const int m = std::max(1, static_cast<int>(std::ceil(L / res - 1e-6)));
+    if (m > s_.max_edge_points) return false;
+    const int checked = project_end ? m : m - 1;  // points 1..checked need a validity check
+    out.resize(static_cast<std::size_t>(m) * n);
+    for (int i = 1; i <= m; ++i) {
+      const float t = static_cast<float>(i) / m;
+      for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(i - 1) * n + j] = i == m ? b[j] : a[j] + t * (b[j] - a[j]);
+    }
+    // Coarse to fine: batch r holds points r, r + stride, ... spread over the whole edge.
+    const int stride = (checked + W - 1) / W;
+    pts_.resize(static_cast<std::size_t>(W) * n);
+    for (int r = 0; r < stride; ++r) {
+      int k = 0;
+      for (int i = r; i < checked; i += stride, ++k)
+        std::copy_n(out.data() + static_cast<std::size_t>(i) * n, n, pts_.data() + static_cast<std::size_t>(k) * n);
+      if (k && check_valid(pts_.data(), k) != full(k)) return false;
+    }
+    return true;
+  }
+  if (L <= res && !project_end) {
+    out.assign(b, b + n);
+    return true;
+  }
+  // Stage 2: points along the edge, projected at once.
+  int placed = project_end ? W : std::min(W, static_cast<int>(std::ceil(L / res)) - 1);
+  placed = std::max(placed, 1);
+  const int segments = project_end ? placed : placed + 1;
+  pts_.clear();
+  pts_.insert(pts_.end(), a, a + n);
+  for (int i = 1; i <= placed; ++i) {
+    const float t = static_cast<float>(i) / segments;
+    for (int j = 0; j < n; ++j) pts_.push_back(a[j] + t * (b[j] - a[j]));
+  }
+  if (!project_end) pts_.insert(pts_.end(), b, b + n);
+  float* p1 = pts_.data() + n;
+  if (project_points(p1, placed, false) != full(placed)) return false;
+  if (check_valid(p1, placed) != full(placed)) return false;
+  const int count = static_cast<int>(pts_.size()) / n;
+  const double allowed = s_.spacing_factor * L / segments;
+  for (int i = 1; i < count; ++i)
+    if (dist(pts_.data() + static_cast<std::size_t>(i - 1) * n, pts_.data() + static_cast<std::size_t>(i) * n) > allowed) return false;
+  // Refinement: bisect every gap above the resolution, a batch of gaps at a time.
+  order_.resize(count);
+  for (int i = 0; i < count; ++i) order_[i] = i;
+  std::vector<int> gaps;
+  std::vector<float> glen;
+  for (;;) {
+    gaps.clear();
+    glen.clear();
+    for (std::size_t k = 0; k + 1 < order_.size(); ++k) {
+      const float g =
+          dist(pts_.data() + static_cast<std::size_t>(order_[k]) * n, pts_.data() + static_cast<std::size_t>(order_[k + 1]) * n);
+      if (g > res) {
+        gaps.push_back(static_cast<int>(k));
+        glen.push_back(g);
+      }
+    }
+    if (gaps.empty()) break;
+    if (order_.size() + gaps.size() > static_cast<std::size_t>(s_.max_edge_points)) return false;
+    const int first_new = static_cast<int>(pts_.size()) / n;
+    mids_.resize(static_cast<std::size_t>(W) * n);
+    for (std::size_t g0 = 0; g0 < gaps.size(); g0 += W) {
+      const int k = static_cast<int>(std::min<std::size_t>(W, gaps.size() - g0));
+      for (int l = 0; l < k; ++l) {
+        const float* u = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l]]) * n;
+        const float* v = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l] + 1]) * n;
+        for (int j = 0; j < n; ++j) mids_[static_cast<std::size_t>(l) * n + j] = 0.5f * (u[j] + v[j]);
+      }
+      if (project_points(mids_.data(), k, false) != full(k)) return false;
+      for (int l = 0; l < k; ++l) {
+        const float* u = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l]]) * n;
+        const float* v = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l] + 1]) * n;
+        const float* mpt = mids_.data() + static_cast<std::size_t>(l) * n;
+        const float lim = static_cast<float>(s_.refine_ratio) * glen[g0 + l];
+        if (dist(u, mpt) > lim || dist(mpt, v) > lim) return false;
+      }
+      if (check_valid(mids_.data(), k) != full(k)) return false;
+      pts_.insert(pts_.end(), mids_.begin(), mids_.begin() + static_cast<std::ptrdiff_t>(k) * n);
+    }
+    next_order_.clear();
+    std::size_t gi = 0;
+    for (std::size_t k = 0; k < order_.size(); ++k) {
+      next_order_.push_back(order_[k]);
+      if (gi < gaps.size() && gaps[gi] == static_cast<int>(k)) next_order_.push_back(first_new + static_cast<int>(gi++));
+    }
+    order_.swap(next_order_);
+  }
+  out.reserve((order_.size() - 1) * n);
+  for (std::size_t k = 1; k < order_.size(); ++k) {
+    const float* p = pts_.data() + static_cast<std::size_t>(order_[k]) * n;
+    out.insert(out.end(), p, p + n);
+  }
+  return true;
+}
+
+template <class V>
+typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, bool on_manifold, int& added) {
+  const int n = dof_;
+  float d2 = 0;
+  const int near = t.nearest(target, &d2);
+  const float d = std::sqrt(d2);
+  const float* nq = t.node(near);
+  added = near;
+  if (on_manifold && d <= 1e-6f) return Extend::Reached;
+  if (d <= 1e-9f) return Extend::Trapped;
+  const bool reach = on_manifold && d <= s_.range;
+  const float step = static_cast<float>(std::min<double>(s_.range, d));
+  std::vector<float>& steer = cand_;
+  steer.assign(static_cast<std::size_t>(W + 1) * n, 0.0f);
+  for (int j = 0; j < n; ++j) steer[j] = nq[j] + (target[j] - nq[j]) * (step / d);
+  const float* p = nullptr;
+  bool ok = false;
+  if (reach) {
+    p = target;
+    ok = make_edge(nq, p, false, dense_);
+  } else if (!space_->constrained()) {
+    ok = make_edge(nq, steer.data(), true, dense_);
+    p = steer.data();
+  } else if (s_.two_stage) {
+    // Stage 1: the steer point and perturbed copies, projected at once; first converged valid wins.
+    float* c = steer.data() + n;
+    for (int l = 0; l < W; ++l)
+      for (int j = 0; j < n; ++j)
+        c[static_cast<std::size_t>(l) * n + j] = steer[j] + (l == 0 ? 0.0f : static_cast<float>(rng_.normal() * s_.perturbation * step));
+    const std::uint32_t conv = project_points(c, W, true);
+    const std::uint32_t good = conv ? conv & check_valid(c, W) : 0u;
+    for (int l = 0; l < W && !p; ++l) {
+      if (!((good >> l) & 1u)) continue;
+      const float* x = c + static_cast<std::size_t>(l) * n;
+      const float dx = dist(nq, x);
+      if (dx <= 2 * step && dx > 0.05f * step) p = x;
+    }
+    if (p) {
+      std::copy_n(p, n, steer.data());  // keep it: make_edge reuses the candidate buffers
+      p = steer.data();
+      ok = make_edge(nq, p, false, dense_);
+    }
+  } else {
+    ok = make_edge(nq, steer.data(), true, dense_);
+    if (ok) {
+      std::copy_n(dense_.data() + dense_.size() - n, n, steer.data());
+      p = steer.data();
+      const float dx = dist(nq, p);
+      ok = dx <= 2 * step && dx > 0.05f * step;
+    }
+  }
+  if (!ok) {
+    if (s_.dynamic_domain) {
+      float& r = t.radius[near];
+      r = std::isfinite(r) ? r * static_cast<float>(1 - s_.domain_alpha) : static_cast<float>(s_.domain_radius);
+    }
+    return Extend::Trapped;
+  }
+  if (s_.dynamic_domain && std::isfinite(t.radius[near])) t.radius[near] *= static_cast<float>(1 + s_.domain_alpha);
+  std::vector<float> node(p, p + n);
+  added = t.add(node.data(), near, dense_, std::numeric_limits<float>::infinity());
+  return reach ? Extend::Reached : Extend::Advanced;
+}
+
+template <class V>
+std::vector<float> Planner<V>::simplify(std::vector<float> path) {
+  const int n = dof_;
+  std::vector<float> dense, out;
+  for (int attempt = 0; attempt < s_.simplify_attempts; ++attempt) {
+    const int m = static_cast<int>(path.size()) / n;
+    if (m < 3) break;
+    const int i = static_cast<int>(rng_.below(static_cast<std::uint64_t>(m - 2)));
+    const int j = i + 2 + static_cast<int>(rng_.below(static_cast<std::uint64_t>(m - i - 2)));
+    const float* pi = path.data() + static_cast<std::size_t>(i) * n;
+    const float* pj = path.data() + static_cast<std::size_t>(j) * n;
+    double seg = 0;
+    for (int k = i; k < j; ++k)
+      seg += dist(path.data() + static_cast<std::size_t>(k) * n, path.data() + static_cast<std::size_t>(k + 1) * n);
+    if (dist(pi, pj) >= seg * (1 - 1e-4)) continue;
+    if (!make_edge(pi, pj, false, dense)) continue;
+    double len = dist(pi, dense.data());
+    const int dm = static_cast<int>(dense.size()) / n;
+    for (int k = 1; k < dm; ++k)
+      len += dist(dense.data() + static_cast<std::size_t>(k - 1) * n, dense.data() + static_cast<std::size_t>(k) * n);
+    if (len >= seg * (1 - 1e-4)) continue;
+    out.assign(path.begin(), path.begin() + static_cast<std::ptrdiff_t>(i + 1) * n);
+    out.insert(out.end(), dense.begin(), dense.end() - n);  // dense ends with pj, kept from path
+    out.insert(out.end(), path.begin() + static_cast<std::ptrdiff_t>(j) * n, path.end());
+    path.swap(out);
+  }
+  return path;
+}
+
+template <class V>
+PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<double>& goal) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  PlanResult r;
+  const int n = dof_;
+  if (static_cast<int>(start.size()) != n)
+    throw Error("start has " + std::to_string(start.size()) + " values, expected " + std::to_string(n));
+  if (static_cast<int>(goal.size()) != n) throw Error("goal has " + std::to_string(goal.size()) + " values, expected " + std::to_string(n));
+  rng_.reseed(s_.seed);
+  auto elapsed = [&] { return std::chrono::duration_cast<std::chrono::nanoseconds>(clock::now() - t0).count(); };
+  if (auto v = space_->violation(start.data()); !v.empty()) {
+    r.status = Status::StartInvalid;
+    r.reason = "start: " + v;
+    return r;
+  }
+  if (auto v = space_->violation(goal.data()); !v.empty()) {
+    r.status = Status::GoalInvalid;
+    r.reason = "goal: " + v;
+    return r;
+  }
+  std::vector<float> fs(start.begin(), start.end()), fg(goal.begin(), goal.end()), x(n), target(n);
+  const float inf = std::numeric_limits<float>::infinity();
+  trees_[0].clear(n);
+  trees_[1].clear(n);
+  trees_[0].add(fs.data(), -1, {}, inf);
+  trees_[1].add(fg.data(), -1, {}, inf);
+  int a = 0, na = -1, nb = -1;
+  bool solved = false;
+  const auto limit_ns = static_cast<std::int64_t>(s_.time_limit * 1e9);
+  r.status = Status::IterationLimit;
+  for (r.iterations = 0; r.iterations < s_.max_iterations && !solved; ++r.iterations) {
+    if (elapsed() > limit_ns) {
+      r.status = Status::TimeLimit;
+      break;
+    }
+    Tree& ta = trees_[a];
+    Tree& tb = trees_[1 - a];
+    for (int tries = 0; tries < 100; ++tries) {
+      for (int j = 0; j < n; ++j) x[j] = static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j)));
+      if (!s_.dynamic_domain) break;
+      float d2 = 0;
+      const int near = ta.nearest(x.data(), &d2);
+      if (std::sqrt(d2) <= ta.radius[near]) break;
+    }
+    int added = -1;
+    if (extend(ta, x.data(), false, added) != Extend::Trapped) {
+      std::copy_n(ta.node(added), n, target.data());
+      for (;;) {
+        int got = -1;
+        const Extend e = extend(tb, target.data(), true, got);
+        if (e == Extend::Reached) {
+          solved = true;
+          na = added;
+          nb = got;
+          break;
+        }
+        if (e == Extend::Trapped) break;
+      }
+    }
+    if (solved) break;
+    a = s_.balance ? (trees_[0].size() <= trees_[1].size() ? 0 : 1) : 1 - a;
+  }
+  r.nodes = static_cast<std::size_t>(trees_[0].size() + trees_[1].size());
+  if (!solved) {
+    r.planning_time_ns = elapsed();
+    r.reason = std::string(to_string(r.status)) + " reached after " + std::to_string(r.iterations) + " iterations and " +
+               std::to_string(r.nodes) + " nodes";
+    return r;
+  }
+  if (r.iterations < s_.max_iterations) ++r.iterations;
+  // Path: root of tree a .. na, then nb .. root of tree b (nb is a copy of na).
+  std::vector<float> path;
+  {
+    const Tree& ta = trees_[a];
+    std::vector<int> chain;
+    for (int c = na; c >= 0; c = ta.parent[c]) chain.push_back(c);
+    std::reverse(chain.begin(), chain.end());
+    path.insert(path.end(), ta.node(chain[0]), ta.node(chain[0]) + n);
+    for (std::size_t k = 1; k < chain.size(); ++k)
+      path.insert(path.end(), ta.edge.begin() + static_cast<std::ptrdiff_t>(ta.edge_begin[chain[k]]),
+                  ta.edge.begin() + static_cast<std::ptrdiff_t>(ta.edge_end[chain[k]]));
+    const Tree& tb = trees_[1 - a];
+    for (int c = nb; tb.parent[c] >= 0; c = tb.parent[c]) {
+      const std::size_t b0 = tb.edge_begin[c], e0 = tb.edge_end[c];
+      for (std::size_t k = e0 - n; k > b0; k -= n)
+        path.insert(path.end(), tb.edge.begin() + static_cast<std::ptrdiff_t>(k - n), tb.edge.begin() + static_cast<std::ptrdiff_t>(k));
+      const float* pq = tb.node(tb.parent[c]);
+      path.insert(path.end(), pq, pq + n);
+    }
+    if (a == 1) {
+      const int m = static_cast<int>(path.size()) / n;
+      for (int i = 0; i < m / 2; ++i)
+        std::swap_ranges(path.begin() + static_cast<std::ptrdiff_t>(i) * n, path.begin() + static_cast<std::ptrdiff_t>(i + 1) * n,
+                         path.begin() + static_cast<std::ptrdiff_t>(m - 1 - i) * n);
+    }
+  }
+  // Exact endpoints (the float copies differ from the double inputs by rounding only).
+  r.planning_time_ns = elapsed();
+  auto to_double = [&](const std::vector<float>& p) {
+    std::vector<std::vector<double>> out(p.size() / n);
+    for (std::size_t i = 0; i < out.size(); ++i)
+      out[i].assign(p.begin() + static_cast<std::ptrdiff_t>(i) * n, p.begin() + static_cast<std::ptrdiff_t>(i + 1) * n);
+    if (!out.empty()) {
+      out.front() = start;
+      out.back() = goal;
+    }
+    return out;
+  };
+  r.path = to_double(path);
+  r.cost = path_cost(r.path);
+  const auto t1 = clock::now();
+  r.simplified = s_.simplify ? to_double(simplify(path)) : r.path;
+  r.simplified_cost = path_cost(r.simplified);
+  r.simplify_time_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(clock::now() - t1).count();
+  r.status = Status::Solved;
+  return r;
+}
+
+template class Planner<float>;
+#if defined(__AVX2__)
+template class Planner<simd::Lanes<8>>;
+#endif
+#if defined(__AVX512F__)
+template class Planner<simd::Lanes<16>>;
+#endif
+
+}  // namespace vcmp::planning

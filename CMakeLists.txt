@@ -47,6 +47,11 @@ target_compile_definitions(vcmp PRIVATE
 target_compile_options(vcmp PRIVATE -Wall -Wextra)
 set_target_properties(vcmp PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+option(VCMP_BUILD_BASELINE "Build the OMPL baseline (needs OMPL 1.5)" ON)
+if(VCMP_BUILD_BASELINE)
+  add_subdirectory(baseline)
+endif()
+
 if(VCMP_BUILD_CLI)
   find_package(CLI11 REQUIRED)
   # One file per subcommand under apps/vcmp/, each registering itself (see command.hpp).
@@ -54,6 +59,9 @@ if(VCMP_BUILD_CLI)
   add_executable(vcmp_cli ${VCMP_CLI_SOURCES})
   set_target_properties(vcmp_cli PROPERTIES OUTPUT_NAME vcmp)
   target_link_libraries(vcmp_cli PRIVATE vcmp CLI11::CLI11 nlohmann_json::nlohmann_json)
+  if(TARGET vcmp_ompl)
+    target_link_libraries(vcmp_cli PRIVATE vcmp_ompl)
+  endif()
   install(TARGETS vcmp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

@@ -1,0 +1,11 @@
+# OMPL 1.5 baseline (bench and tests only; the vcmp library itself does not depend on OMPL).
+find_package(ompl QUIET)
+if(NOT ompl_FOUND)
+  message(STATUS "OMPL not found: baseline not built")
+  return()
+endif()
+add_library(vcmp_ompl STATIC ompl_planner.cpp)
+target_include_directories(vcmp_ompl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(vcmp_ompl SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
+target_link_libraries(vcmp_ompl PUBLIC vcmp ${OMPL_LIBRARIES})
+target_compile_definitions(vcmp_ompl PUBLIC VCMP_HAVE_OMPL=1)

@@ -43,7 +43,9 @@ if(VCMP_LANES)
 endif()
 target_compile_definitions(vcmp PRIVATE
   VCMP_SOURCE_ROBOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/robots"
-  VCMP_INSTALL_ROBOT_DIR="${VCMP_ROBOT_INSTALL_DIR}")
+  VCMP_INSTALL_ROBOT_DIR="${VCMP_ROBOT_INSTALL_DIR}"
+  VCMP_SOURCE_EXAMPLE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/examples"
+  VCMP_INSTALL_EXAMPLE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/vcmp/examples")
 target_compile_options(vcmp PRIVATE -Wall -Wextra)
 set_target_properties(vcmp PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -80,6 +82,7 @@ endif()
 install(TARGETS vcmp EXPORT vcmpTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/vcmp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY robots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vcmp/robots)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vcmp/examples)
 install(EXPORT vcmpTargets NAMESPACE vcmp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/vcmp)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/vcmpConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/vcmpConfig.cmake

@@ -64,6 +64,9 @@ if(VCMP_BUILD_CLI)
   if(TARGET vcmp_ompl)
     target_link_libraries(vcmp_cli PRIVATE vcmp_ompl)
   endif()
+  get_filename_component(VCMP_SHARED_DIR_DEFAULT "${CMAKE_CURRENT_SOURCE_DIR}/../shared" ABSOLUTE)
+  target_compile_definitions(vcmp_cli PRIVATE VCMP_TOOLS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tools"
+    VCMP_SHARED_DIR="${VCMP_SHARED_DIR_DEFAULT}")
   install(TARGETS vcmp_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

@@ -134,6 +134,10 @@ planning::PlanResult plan_ompl(const CollisionModel& collision, const Constraint
     s[j] = start[j];
     g[j] = goal[j];
   }
+  if (constrained) {  // start and goal on OMPL's manifold, to OMPL's own tolerance
+    css->getConstraint()->project(s.get());
+    css->getConstraint()->project(g.get());
+  }
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
   pdef->setStartAndGoalStates(s, g);
   auto planner = std::make_shared<og::RRTConnect>(si);

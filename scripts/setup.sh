@@ -5,7 +5,7 @@ packages=(
   build-essential cmake ninja-build pkg-config clang-14 clang-format-14
   libxsimd-dev libeigen3-dev liburdfdom-dev libtinyxml2-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libompl-dev libkdl-parser-dev liborocos-kdl-dev libdart-dev libfcl-dev
+  libompl-dev libkdl-parser-dev liborocos-kdl-dev libdart-dev libdart-utils-urdf-dev libfcl-dev
   pybind11-dev python3-dev python3-numpy python3-matplotlib
 )
 missing=()

@@ -1,0 +1,147 @@
+// Batched collision checking of robot configurations (one per lane): joint limits, robot versus
+// environment, self-collision and attached objects, plus straight-edge motion validation.
+//
+// Hierarchy: every collision link (and attachment) has a bounding sphere; the environment is a
+// bounding-volume hierarchy of obstacle boxes. A link's spheres are placed and tested only where its
+// bounding sphere reaches an obstacle (or, for self-collision, the other link's bounding sphere).
+// Lanes already found in collision are masked out of further tests.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "vcmp/collision/environment.hpp"
+#include "vcmp/collision/kernels.hpp"
+#include "vcmp/robot/kinematics.hpp"
+
+namespace vcmp {
+
+/// Spheres rigidly fixed to a robot frame (a tool in the hand, a held box). They are checked against
+/// the environment, the robot's collision links and other attachments, except links rigidly fixed to
+/// the same body as the frame (their relative pose never changes) and `touch_links`.
+struct Attachment {
+  std::string name, frame;
+  Transformd offset = Transformd::identity();     // frame -> attachment
+  std::vector<std::pair<Vec3d, double>> spheres;  // centre (attachment frame), radius
+  std::vector<std::string> touch_links;           // robot links or attachment names it may touch
+};
+
+/// The violation explain() found.
+struct CollisionReport {
+  enum class Kind { JointLimit, Environment, SelfCollision };
+  Kind kind = Kind::JointLimit;
+  // joint limit
+  int joint = -1;
+  std::string joint_name;
+  double value = 0, lower = 0, upper = 0;
+  // collision: `link` (a robot link or an attachment) sphere `sphere` (index within the link)
+  // against `other` (an obstacle name, or another link/attachment and its sphere)
+  std::string link, other;
+  int sphere = -1, other_sphere = -1;
+  bool link_is_attachment = false, other_is_attachment = false;
+  ShapeKind obstacle_kind = ShapeKind::Sphere;
+  double clearance = 0;  // < 0: overlap (saturates when a sphere centre is inside an obstacle's core)
+  std::string message;   // one readable line
+};
+
+class CollisionModel;
+
+namespace collision {
+struct Node {  // BVH node: a box (centre, half size); leaves hold obstacles [first, first + count)
+  float c[3], h[3];
+  int first = 0, count = 0, right = 0;  // inner node: left child is the next node, right child `right`
+};
+struct PackedEnvironment {
+  std::vector<PackedObstacle> obstacles;
+  std::vector<Node> nodes;  // empty for an empty environment
+};
+struct PackedLink {
+  std::string name;
+  int body = 0;
+  float c[3], radius;      // bounding sphere in the body frame
+  int begin = 0, end = 0;  // spheres
+  bool attachment = false;
+  int source = 0;  // Model::collision_links index or attachment index
+};
+struct PackedRobot {
+  std::vector<PackedLink> links;  // robot collision links, then attachments
+  std::vector<float> x, y, z, r;  // sphere centres in the body frame, radii
+  std::vector<int> env_order;     // links in the order they are checked against the environment
+  std::vector<std::pair<int, int>> self_pairs, attach_pairs;
+  std::vector<float> lower, upper;  // joint limits (rounded outward to float); unbounded: +-inf
+  std::vector<int> bounded;         // dofs with limits
+};
+}  // namespace collision
+
+/// Per-thread memory for checking batches of lane type V with one CollisionModel (or models built
+/// from the same robot); it adapts itself if used with a model that has more links.
+template <class V>
+struct CollisionScratch {
+  KinematicsData<V> kin;
+  std::vector<V> lx, ly, lz;  // link bounding-sphere centres (world)
+  std::vector<V> sx, sy, sz;  // sphere centres (world), filled per link on demand
+  std::vector<unsigned char> placed;
+  std::vector<V> q;        // configurations for motion validation
+  std::vector<int> order;  // coarse-to-fine batch order
+  explicit CollisionScratch(const CollisionModel& cm);
+  void fit(const CollisionModel& cm);
+};
+
+class CollisionModel {
+ public:
+  /// Validates the attachments (frame, radii, touch_links): vcmp::Error naming the attachment.
+  CollisionModel(std::shared_ptr<const Model> model, std::shared_ptr<const Environment> env, std::vector<Attachment> attachments = {},
+                 bool self_collision = true);
+
+  /// A new model with other attachments; this one (and anything sharing it) is unchanged.
+  CollisionModel with_attachments(std::vector<Attachment> attachments) const;
+  /// A new model with another environment (same robot and attachments).
+  CollisionModel with_environment(std::shared_ptr<const Environment> env) const;
+
+  const Model& model() const { return *model_; }
+  std::shared_ptr<const Model> model_ptr() const { return model_; }
+  const Environment& environment() const { return *env_; }
+  std::shared_ptr<const Environment> environment_ptr() const { return env_; }
+  const std::vector<Attachment>& attachments() const { return *attachments_; }
+  bool self_collision() const { return self_collision_; }
+
+  /// Per lane: within joint limits and free of environment, self and attachment collisions.
+  template <class V>
+  simd::Mask<V> valid(const V* q, CollisionScratch<V>& s) const;
+  /// True if every lane is valid; stops at the first invalid lane.
+  template <class V>
+  bool all_valid(const V* q, CollisionScratch<V>& s) const;
+  /// Straight edge a -> b (dof floats each) checked at points at most `resolution` apart (joint-space
+  /// L2); the lanes of the first batch are spread over the whole edge, later batches bisect the gaps.
+  /// The endpoints are checked only if `check_endpoints`.
+  template <class V>
+  bool motion_valid(const float* a, const float* b, float resolution, CollisionScratch<V>& s, bool check_endpoints = false) const;
+
+  /// Scalar double-precision explanation: the first joint outside its limits, else the deepest
+  /// overlap (environment, self or attachment); nullopt if the configuration is valid.
+  /// Throws vcmp::Error if q has the wrong size or a non-finite value.
+  std::optional<CollisionReport> explain(std::span<const double> q) const;
+
+  /// World centres and radii of every sphere (robot links, then attachments) in double precision.
+  void world_spheres(std::span<const double> q, std::vector<Vec3d>& centres, std::vector<double>& radii) const;
+
+  const collision::PackedRobot& packed_robot() const { return *robot_; }
+  const collision::PackedEnvironment& packed_environment() const { return *packed_env_; }
+
+ private:
+  template <class V>
+  simd::Mask<V> check(const V* q, CollisionScratch<V>& s, bool stop_at_first) const;
+
+  std::shared_ptr<const Model> model_;
+  std::shared_ptr<const Environment> env_;
+  std::shared_ptr<const std::vector<Attachment>> attachments_;
+  bool self_collision_ = true;
+  std::shared_ptr<const collision::PackedRobot> robot_;
+  std::shared_ptr<const collision::PackedEnvironment> packed_env_;
+};
+
+}  // namespace vcmp

@@ -1,0 +1,89 @@
+// Branch-free (per lane) ball-versus-primitive tests on float lanes, exact for the sphere model.
+// An obstacle is packed once into float form; a ball is a lane-wise centre and a radius.
+#pragma once
+
+#include <cstdint>
+
+#include "vcmp/collision/environment.hpp"
+#include "vcmp/simd.hpp"
+
+namespace vcmp::collision {
+
+/// Float copy of an Obstacle for the lane kernels.
+struct PackedObstacle {
+  float c[3];         // centre
+  float r[9];         // rotation shape -> world, row-major (column 2 = capsule/cylinder axis)
+  float h[3];         // cuboid half extents
+  float radius;       // cylinder radius
+  float half_length;  // capsule / cylinder
+  float rounding;     // sphere / capsule radius (the core is inflated by it)
+  ShapeKind kind;
+  bool aligned;  // rotation is the identity (cuboids skip the rotation)
+  int source;    // index in the Environment
+};
+
+PackedObstacle pack(const Obstacle& o, int source);
+
+/// Squared distance from lane points to the obstacle's core (0 inside the core).
+template <class V>
+inline V core_distance2(const PackedObstacle& o, const V& x, const V& y, const V& z) {
+  const V dx = x - V(o.c[0]), dy = y - V(o.c[1]), dz = z - V(o.c[2]);
+  switch (o.kind) {
+    case ShapeKind::Sphere:
+      return simd::fma(dx, dx, simd::fma(dy, dy, dz * dz));
+    case ShapeKind::Capsule:
+    case ShapeKind::Cylinder: {
+      const V ax(o.r[2]), ay(o.r[5]), az(o.r[8]);
+      V t = simd::fma(dx, ax, simd::fma(dy, ay, dz * az));
+      const V L(o.half_length);
+      if (o.kind == ShapeKind::Capsule) t = simd::clamp(t, -L, L);
+      const V px = simd::fnma(t, ax, dx), py = simd::fnma(t, ay, dy), pz = simd::fnma(t, az, dz);
+      const V p2 = simd::fma(px, px, simd::fma(py, py, pz * pz));
+      if (o.kind == ShapeKind::Capsule) return p2;
+      const V zero(0.0f);
+      const V dr = simd::max(simd::sqrt(p2) - V(o.radius), zero);
+      const V dh = simd::max(simd::abs(t) - L, zero);
+      return simd::fma(dr, dr, dh * dh);
+    }
+    case ShapeKind::Cuboid: {
+      V lx = dx, ly = dy, lz = dz;
+      if (!o.aligned) {
+        lx = simd::fma(V(o.r[0]), dx, simd::fma(V(o.r[3]), dy, V(o.r[6]) * dz));
+        ly = simd::fma(V(o.r[1]), dx, simd::fma(V(o.r[4]), dy, V(o.r[7]) * dz));
+        lz = simd::fma(V(o.r[2]), dx, simd::fma(V(o.r[5]), dy, V(o.r[8]) * dz));
+      }
+      const V zero(0.0f);
+      const V ex = simd::max(simd::abs(lx) - V(o.h[0]), zero);
+      const V ey = simd::max(simd::abs(ly) - V(o.h[1]), zero);
+      const V ez = simd::max(simd::abs(lz) - V(o.h[2]), zero);
+      return simd::fma(ex, ex, simd::fma(ey, ey, ez * ez));
+    }
+  }
+  return V(0.0f);
+}
+
+/// Lanes where the ball (centre x, y, z; radius r) overlaps the obstacle (distance < 0).
+template <class V>
+inline simd::Mask<V> ball_hits(const PackedObstacle& o, const V& x, const V& y, const V& z, float r) {
+  const float rr = r + o.rounding;
+  return core_distance2(o, x, y, z) < V(rr * rr);
+}
+
+/// Lanes where two balls overlap.
+template <class V>
+inline simd::Mask<V> balls_overlap(const V& ax, const V& ay, const V& az, const V& bx, const V& by, const V& bz, float rr) {
+  const V dx = ax - bx, dy = ay - by, dz = az - bz;
+  return simd::fma(dx, dx, simd::fma(dy, dy, dz * dz)) < V(rr * rr);
+}
+
+/// Lanes where a ball touches an axis-aligned box (centre c, half size h), inclusive.
+template <class V>
+inline simd::Mask<V> ball_touches_box(const float* c, const float* h, const V& x, const V& y, const V& z, float r) {
+  const V zero(0.0f);
+  const V ex = simd::max(simd::abs(x - V(c[0])) - V(h[0]), zero);
+  const V ey = simd::max(simd::abs(y - V(c[1])) - V(h[1]), zero);
+  const V ez = simd::max(simd::abs(z - V(c[2])) - V(h[2]), zero);
+  return simd::fma(ex, ex, simd::fma(ey, ey, ez * ez)) <= V(r * r);
+}
+
+}  // namespace vcmp::collision

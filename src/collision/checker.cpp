@@ -1,0 +1,600 @@
+#include "vcmp/collision/checker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <set>
+#include <sstream>
+
+namespace vcmp {
+namespace collision {
+
+PackedObstacle pack(const Obstacle& o, int source) {
+  PackedObstacle p{};
+  const Vec3d c = o.centre();
+  p.c[0] = static_cast<float>(c.x);
+  p.c[1] = static_cast<float>(c.y);
+  p.c[2] = static_cast<float>(c.z);
+  bool identity = true;
+  for (int i = 0; i < 9; ++i) {
+    p.r[i] = static_cast<float>(o.pose.r[i]);
+    identity = identity && o.pose.r[i] == (i % 4 == 0 ? 1.0 : 0.0);
+  }
+  p.h[0] = static_cast<float>(o.half_extents.x);
+  p.h[1] = static_cast<float>(o.half_extents.y);
+  p.h[2] = static_cast<float>(o.half_extents.z);
+  p.radius = static_cast<float>(o.radius);
+  p.half_length = static_cast<float>(o.half_length);
+  p.rounding = static_cast<float>(o.rounding());
+  p.kind = o.kind;
+  p.aligned = identity;
+  p.source = source;
+  return p;
+}
+
+}  // namespace collision
+
+namespace {
+
+using collision::Node;
+using collision::PackedEnvironment;
+using collision::PackedLink;
+using collision::PackedRobot;
+
+// Culling volumes are grown by this much so that float rounding never makes them miss.
+constexpr double kPad = 1e-5;
+constexpr int kLeafSize = 4;
+
+template <class M>
+inline M mask_and(const M& a, const M& b) {
+  if constexpr (std::is_same_v<M, bool>)
+    return a && b;
+  else
+    return a & b;
+}
+template <class M>
+inline M mask_andnot(const M& a, const M& b) {
+  if constexpr (std::is_same_v<M, bool>)
+    return a && !b;
+  else
+    return a & ~b;
+}
+
+struct Item {
+  int index;
+  Vec3d lo, hi, mid;
+  double base_distance;
+};
+
+void build_bvh(const Environment& env, std::vector<Item>& items, int lo, int hi, PackedEnvironment& out) {
+  const int self = static_cast<int>(out.nodes.size());
+  out.nodes.emplace_back();
+  Vec3d blo{1e300, 1e300, 1e300}, bhi{-1e300, -1e300, -1e300}, mlo = blo, mhi = bhi;
+  for (int i = lo; i < hi; ++i) {
+    const Item& it = items[i];
+    blo = {std::min(blo.x, it.lo.x), std::min(blo.y, it.lo.y), std::min(blo.z, it.lo.z)};
+    bhi = {std::max(bhi.x, it.hi.x), std::max(bhi.y, it.hi.y), std::max(bhi.z, it.hi.z)};
+    mlo = {std::min(mlo.x, it.mid.x), std::min(mlo.y, it.mid.y), std::min(mlo.z, it.mid.z)};
+    mhi = {std::max(mhi.x, it.mid.x), std::max(mhi.y, it.mid.y), std::max(mhi.z, it.mid.z)};
+  }
+  {
+    Node& n = out.nodes[self];
+    const double c[3] = {(blo.x + bhi.x) / 2, (blo.y + bhi.y) / 2, (blo.z + bhi.z) / 2};
+    const double h[3] = {(bhi.x - blo.x) / 2, (bhi.y - blo.y) / 2, (bhi.z - blo.z) / 2};
+    for (int k = 0; k < 3; ++k) {
+      n.c[k] = static_cast<float>(c[k]);
+      n.h[k] = static_cast<float>(h[k] + kPad + 1e-6 * std::abs(c[k]));
+    }
+  }
+  if (hi - lo <= kLeafSize) {
+    std::sort(items.begin() + lo, items.begin() + hi, [](const Item& a, const Item& b) { return a.base_distance < b.base_distance; });
+    Node& n = out.nodes[self];
+    n.first = static_cast<int>(out.obstacles.size());
+    n.count = hi - lo;
+    for (int i = lo; i < hi; ++i) out.obstacles.push_back(collision::pack(env.obstacles()[items[i].index], items[i].index));
+    return;
+  }
+  const double ext[3] = {mhi.x - mlo.x, mhi.y - mlo.y, mhi.z - mlo.z};
+  const int axis = ext[0] >= ext[1] && ext[0] >= ext[2] ? 0 : (ext[1] >= ext[2] ? 1 : 2);
+  const int mid = (lo + hi) / 2;
+  auto key = [axis](const Item& a) { return axis == 0 ? a.mid.x : axis == 1 ? a.mid.y : a.mid.z; };
+  std::nth_element(items.begin() + lo, items.begin() + mid, items.begin() + hi,
+                   [&](const Item& a, const Item& b) { return key(a) < key(b) || (key(a) == key(b) && a.index < b.index); });
+  // Nearer half (to the robot base) first, so that colliding configurations exit sooner.
+  double near_lo = 0, near_hi = 0;
+  for (int i = lo; i < mid; ++i) near_lo += items[i].base_distance;
+  for (int i = mid; i < hi; ++i) near_hi += items[i].base_distance;
+  if (near_hi / (hi - mid) < near_lo / (mid - lo)) {
+    std::vector<Item> tmp(items.begin() + mid, items.begin() + hi);
+    std::copy_backward(items.begin() + lo, items.begin() + mid, items.begin() + hi);
+    std::copy(tmp.begin(), tmp.end(), items.begin() + lo);
+    build_bvh(env, items, lo, lo + static_cast<int>(tmp.size()), out);
+    out.nodes[self].right = static_cast<int>(out.nodes.size());
+    build_bvh(env, items, lo + static_cast<int>(tmp.size()), hi, out);
+    return;
+  }
+  build_bvh(env, items, lo, mid, out);
+  out.nodes[self].right = static_cast<int>(out.nodes.size());
+  build_bvh(env, items, mid, hi, out);
+}
+
+std::shared_ptr<const PackedEnvironment> pack_environment(const Environment& env, const Vec3d& base) {
+  auto out = std::make_shared<PackedEnvironment>();
+  std::vector<Item> items;
+  for (int i = 0; i < static_cast<int>(env.size()); ++i) {
+    Item it;
+    it.index = i;
+    env.obstacles()[i].bounds(it.lo, it.hi);
+    it.mid = 0.5 * (it.lo + it.hi);
+    const Vec3d d = env.obstacles()[i].centre() - base;
+    it.base_distance = std::sqrt(dot(d, d));
+    items.push_back(it);
+  }
+  if (!items.empty()) build_bvh(env, items, 0, static_cast<int>(items.size()), *out);
+  return out;
+}
+
+void bounding_sphere(const std::vector<std::pair<Vec3d, double>>& spheres, Vec3d& c, double& r) {
+  Vec3d lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (const auto& [p, s] : spheres) {
+    lo = {std::min(lo.x, p.x - s), std::min(lo.y, p.y - s), std::min(lo.z, p.z - s)};
+    hi = {std::max(hi.x, p.x + s), std::max(hi.y, p.y + s), std::max(hi.z, p.z + s)};
+  }
+  c = 0.5 * (lo + hi);
+  r = 0;
+  for (const auto& [p, s] : spheres) {
+    const Vec3d d = p - c;
+    r = std::max(r, std::sqrt(dot(d, d)) + s);
+  }
+}
+
+void set_bound(PackedLink& l, const Vec3d& c, double r) {
+  l.c[0] = static_cast<float>(c.x);
+  l.c[1] = static_cast<float>(c.y);
+  l.c[2] = static_cast<float>(c.z);
+  l.radius = static_cast<float>(r + kPad);
+}
+
+float round_down(double v) {
+  float f = static_cast<float>(v);
+  if (f > v) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
+float round_up(double v) {
+  float f = static_cast<float>(v);
+  if (f < v) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
+}
+
+std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<Attachment>& atts, bool self_collision) {
+  auto out = std::make_shared<PackedRobot>();
+  PackedRobot& R = *out;
+  for (int i = 0; i < static_cast<int>(m.collision_links.size()); ++i) {
+    const CollisionLink& cl = m.collision_links[i];
+    PackedLink l;
+    l.name = cl.name;
+    l.body = cl.body;
+    l.source = i;
+    l.begin = static_cast<int>(R.x.size());
+    for (int s = cl.sphere_begin; s < cl.sphere_end; ++s) {
+      const Sphere& sp = m.spheres[s];
+      R.x.push_back(static_cast<float>(sp.centre.x));
+      R.y.push_back(static_cast<float>(sp.centre.y));
+      R.z.push_back(static_cast<float>(sp.centre.z));
+      R.r.push_back(static_cast<float>(sp.radius));
+    }
+    l.end = static_cast<int>(R.x.size());
+    set_bound(l, cl.bound_centre, cl.bound_radius);
+    R.links.push_back(l);
+  }
+  const int robot_links = static_cast<int>(R.links.size());
+
+  std::set<std::string> names;
+  for (int a = 0; a < static_cast<int>(atts.size()); ++a) {
+    const Attachment& at = atts[a];
+    const std::string who = "attachment '" + at.name + "'";
+    if (at.name.empty()) throw Error("attachment [" + std::to_string(a) + "] has no name");
+    if (!names.insert(at.name).second) throw Error("attachment name '" + at.name + "' is used twice");
+    if (m.collision_link_index(at.name) >= 0) throw Error(who + " has the name of a robot link");
+    if (!m.has_frame(at.frame)) throw Error(who + ": robot '" + m.name + "' has no frame named '" + at.frame + "'");
+    if (at.spheres.empty()) throw Error(who + " has no spheres");
+    const Frame& f = m.frames[m.frame_index(at.frame)];
+    for (int i = 0; i < 12; ++i) {
+      const double v = i < 9 ? at.offset.r[i] : at.offset.p[i - 9];
+      if (!std::isfinite(v)) throw Error(who + ": offset is not finite");
+    }
+    const Transformd to_body = compose(f.offset, at.offset);
+    std::vector<std::pair<Vec3d, double>> body_spheres;
+    for (std::size_t s = 0; s < at.spheres.size(); ++s) {
+      const auto& [c, r] = at.spheres[s];
+      const std::string field = who + ": spheres[" + std::to_string(s) + "]";
+      if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.z)) throw Error(field + ".center is not finite");
+      if (!std::isfinite(r) || !(r > 0)) throw Error(field + ".radius = " + std::to_string(r) + " must be positive");
+      body_spheres.emplace_back(apply(to_body, c), r);
+    }
+    PackedLink l;
+    l.name = at.name;
+    l.body = f.body;
+    l.attachment = true;
+    l.source = a;
+    l.begin = static_cast<int>(R.x.size());
+    for (const auto& [c, r] : body_spheres) {
+      R.x.push_back(static_cast<float>(c.x));
+      R.y.push_back(static_cast<float>(c.y));
+      R.z.push_back(static_cast<float>(c.z));
+      R.r.push_back(static_cast<float>(r));
+    }
+    l.end = static_cast<int>(R.x.size());
+    Vec3d bc;
+    double br;
+    bounding_sphere(body_spheres, bc, br);
+    set_bound(l, bc, br);
+    R.links.push_back(l);
+  }
+  for (int a = 0; a < static_cast<int>(atts.size()); ++a)
+    for (const std::string& t : atts[a].touch_links)
+      if (!m.has_frame(t) && !names.count(t))
+        throw Error("attachment '" + atts[a].name + "': touch_links names '" + t + "', which is neither a link of robot '" + m.name +
+                    "' nor an attachment");
+
+  // Attachments first (held tools reach furthest), then robot links from the tip towards the base.
+  for (int i = robot_links; i < static_cast<int>(R.links.size()); ++i) R.env_order.push_back(i);
+  for (int i = robot_links - 1; i >= 0; --i) R.env_order.push_back(i);
+
+  if (self_collision) R.self_pairs = m.self_pairs;
+  auto touches = [&](int a, const std::string& link) {
+    const auto& t = atts[a].touch_links;
+    return std::find(t.begin(), t.end(), link) != t.end();
+  };
+  for (int a = 0; a < static_cast<int>(atts.size()); ++a) {
+    const int la = robot_links + a;
+    for (int i = 0; i < robot_links; ++i)
+      if (R.links[i].body != R.links[la].body && !touches(a, R.links[i].name)) R.attach_pairs.emplace_back(la, i);
+    for (int b = a + 1; b < static_cast<int>(atts.size()); ++b) {
+      const int lb = robot_links + b;
+      if (R.links[lb].body != R.links[la].body && !touches(a, atts[b].name) && !touches(b, atts[a].name))
+        R.attach_pairs.emplace_back(la, lb);
+    }
+  }
+
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int j = 0; j < m.dof_count(); ++j) {
+    const Dof& d = m.dofs[j];
+    R.lower.push_back(d.bounded ? round_down(d.lower) : -inf);
+    R.upper.push_back(d.bounded ? round_up(d.upper) : inf);
+    if (d.bounded) R.bounded.push_back(j);
+  }
+  return out;
+}
+
+template <class V>
+inline Vec3<V> place(const Transform<V>& t, float x, float y, float z) {
+  return apply(t, Vec3<V>{V(x), V(y), V(z)});
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+// ---- scratch -------------------------------------------------------------------------------
+
+template <class V>
+CollisionScratch<V>::CollisionScratch(const CollisionModel& cm) : kin(cm.model()) {
+  fit(cm);
+}
+
+template <class V>
+void CollisionScratch<V>::fit(const CollisionModel& cm) {
+  const auto& R = cm.packed_robot();
+  if (kin.body_pose.size() != cm.model().bodies.size() || kin.sx.size() != cm.model().spheres.size()) kin = KinematicsData<V>(cm.model());
+  if (lx.size() != R.links.size()) {
+    lx.resize(R.links.size());
+    ly.resize(R.links.size());
+    lz.resize(R.links.size());
+    placed.resize(R.links.size());
+  }
+  if (sx.size() != R.x.size()) {
+    sx.resize(R.x.size());
+    sy.resize(R.x.size());
+    sz.resize(R.x.size());
+  }
+  if (static_cast<int>(q.size()) != cm.model().dof_count()) q.resize(cm.model().dof_count());
+}
+
+// ---- model -----------------------------------------------------------------------------------
+
+CollisionModel::CollisionModel(std::shared_ptr<const Model> model, std::shared_ptr<const Environment> env,
+                               std::vector<Attachment> attachments, bool self_collision)
+    : model_(std::move(model)),
+      env_(env ? std::move(env) : std::make_shared<const Environment>()),
+      attachments_(std::make_shared<const std::vector<Attachment>>(std::move(attachments))),
+      self_collision_(self_collision) {
+  if (!model_) throw Error("CollisionModel needs a robot model");
+  robot_ = pack_robot(*model_, *attachments_, self_collision_);
+  Vec3d base{0, 0, 0};
+  if (!model_->bodies.empty()) base = translation(model_->bodies[0].origin);
+  packed_env_ = pack_environment(*env_, base);
+}
+
+CollisionModel CollisionModel::with_attachments(std::vector<Attachment> attachments) const {
+  CollisionModel c = *this;
+  c.attachments_ = std::make_shared<const std::vector<Attachment>>(std::move(attachments));
+  c.robot_ = pack_robot(*model_, *c.attachments_, self_collision_);
+  return c;
+}
+
+CollisionModel CollisionModel::with_environment(std::shared_ptr<const Environment> env) const {
+  return CollisionModel(model_, std::move(env), *attachments_, self_collision_);
+}
+
+template <class V>
+simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool stop_at_first) const {
+  using M = simd::Mask<V>;
+  const PackedRobot& R = *robot_;
+  const PackedEnvironment& E = *packed_env_;
+  s.fit(*this);
+
+  M alive = simd::mask_true<V>();
+  for (int j : R.bounded) alive = mask_and(alive, mask_and(q[j] >= V(R.lower[j]), q[j] <= V(R.upper[j])));
+  if (stop_at_first ? !simd::all(alive) : !simd::any(alive)) return alive;
+
+  forward_kinematics(*model_, q, s.kin);
+  const int nl = static_cast<int>(R.links.size());
+  for (int l = 0; l < nl; ++l) {
+    const PackedLink& L = R.links[l];
+    const Vec3<V> c = place(s.kin.body_pose[L.body], L.c[0], L.c[1], L.c[2]);
+    s.lx[l] = c.x;
+    s.ly[l] = c.y;
+    s.lz[l] = c.z;
+    s.placed[l] = 0;
+  }
+  auto place_spheres = [&](int l) {
+    if (s.placed[l]) return;
+    s.placed[l] = 1;
+    const PackedLink& L = R.links[l];
+    const Transform<V>& t = s.kin.body_pose[L.body];
+    for (int i = L.begin; i < L.end; ++i) {
+      const Vec3<V> c = place(t, R.x[i], R.y[i], R.z[i]);
+      s.sx[i] = c.x;
+      s.sy[i] = c.y;
+      s.sz[i] = c.z;
+    }
+  };
+  // Removes hit lanes; true when checking can stop.
+  auto kill = [&](const M& hit) {
+    alive = mask_andnot(alive, hit);
+    return stop_at_first || !simd::any(alive);
+  };
+
+  // Robot and attachments against the environment.
+  if (!E.nodes.empty()) {
+    int stack[64];
+    for (int l : R.env_order) {
+      const PackedLink& L = R.links[l];
+      const V &cx = s.lx[l], &cy = s.ly[l], &cz = s.lz[l];
+      int sp = 0;
+      stack[sp++] = 0;
+      while (sp > 0) {
+        const int ni = stack[--sp];
+        const Node& n = E.nodes[ni];
+        if (!simd::any(mask_and(collision::ball_touches_box(n.c, n.h, cx, cy, cz, L.radius), alive))) continue;
+        if (n.count == 0) {
+          stack[sp++] = n.right;
+          stack[sp++] = ni + 1;
+          continue;
+        }
+        for (int k = n.first; k < n.first + n.count; ++k) {
+          const collision::PackedObstacle& o = E.obstacles[k];
+          const M hb = mask_and(collision::ball_hits(o, cx, cy, cz, L.radius), alive);
+          if (!simd::any(hb)) continue;
+          place_spheres(l);
+          for (int i = L.begin; i < L.end; ++i) {
+            const M h = mask_and(collision::ball_hits(o, s.sx[i], s.sy[i], s.sz[i], R.r[i]), hb);
+            if (simd::any(h) && kill(h)) return alive;
+          }
+        }
+      }
+    }
+  }
+
+  // Link pairs: bounding spheres, then each sphere against the other bound, then sphere pairs.
+  auto pair_check = [&](int a, int b) {
+    const PackedLink &A = R.links[a], &B = R.links[b];
+    const M hb = mask_and(collision::balls_overlap(s.lx[a], s.ly[a], s.lz[a], s.lx[b], s.ly[b], s.lz[b], A.radius + B.radius), alive);
+    if (!simd::any(hb)) return false;
+    place_spheres(a);
+    place_spheres(b);
+    for (int i = A.begin; i < A.end; ++i) {
+      const M h1 = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.lx[b], s.ly[b], s.lz[b], R.r[i] + B.radius), hb);
+      if (!simd::any(h1)) continue;
+      for (int j = B.begin; j < B.end; ++j) {
+        const M h = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.sx[j], s.sy[j], s.sz[j], R.r[i] + R.r[j]), h1);
+        if (simd::any(h) && kill(h)) return true;
+      }
+    }
+    return false;
+  };
+  for (const auto& [a, b] : R.attach_pairs)
+    if (pair_check(a, b)) return alive;
+  for (const auto& [a, b] : R.self_pairs)
+    if (pair_check(a, b)) return alive;
+  return alive;
+}
+
+template <class V>
+simd::Mask<V> CollisionModel::valid(const V* q, CollisionScratch<V>& s) const {
+  return check(q, s, false);
+}
+
+template <class V>
+bool CollisionModel::all_valid(const V* q, CollisionScratch<V>& s) const {
+  return simd::all(check(q, s, true));
+}
+
+template <class V>
+bool CollisionModel::motion_valid(const float* a, const float* b, float resolution, CollisionScratch<V>& s, bool check_endpoints) const {
+  constexpr int W = simd::width<V>;
+  const int nd = model_->dof_count();
+  s.fit(*this);
+  if (!(resolution > 0)) throw Error("motion_valid: resolution must be positive");
+  double len2 = 0;
+  for (int j = 0; j < nd; ++j) len2 += double(b[j] - a[j]) * double(b[j] - a[j]);
+  const double len = std::sqrt(len2);
+  if (!std::isfinite(len)) throw Error("motion_valid: the edge has a non-finite coordinate");
+  if (check_endpoints) {
+    // Lane 0 holds a, the other lanes b.
+    const V first = simd::select(simd::iota<V>() > V(0.5f), V(1.0f), V(0.0f));
+    for (int j = 0; j < nd; ++j) s.q[j] = simd::fma(first, V(b[j] - a[j]), V(a[j]));
+    if (!all_valid(s.q.data(), s)) return false;
+    if (W == 1) {
+      for (int j = 0; j < nd; ++j) s.q[j] = V(b[j]);
+      if (!all_valid(s.q.data(), s)) return false;
+    }
+  }
+  const int n = std::max(1, static_cast<int>(std::ceil(len / resolution)));  // segments
+  const int m = n - 1;                                                       // interior points 1..n-1
+  if (m <= 0) return true;
+  const int batches = (m + W - 1) / W;
+  // Lane k of batch j checks point 1 + k * batches + offset[j]; offsets bisect [0, batches).
+  s.order.clear();
+  s.order.reserve(batches);
+  {
+    std::vector<std::pair<int, int>> queue{{0, batches}};
+    for (std::size_t h = 0; h < queue.size(); ++h) {
+      const auto [lo, hi] = queue[h];
+      if (lo >= hi) continue;
+      const int mid = (lo + hi) / 2;
+      s.order.push_back(mid);
+      queue.emplace_back(lo, mid);
+      queue.emplace_back(mid + 1, hi);
+    }
+  }
+  const V lane = simd::iota<V>();
+  const float inv_n = 1.0f / static_cast<float>(n);
+  for (int off : s.order) {
+    V idx = simd::fma(lane, V(static_cast<float>(batches)), V(static_cast<float>(1 + off)));
+    idx = simd::min(idx, V(static_cast<float>(m)));
+    const V t = idx * V(inv_n);
+    for (int j = 0; j < nd; ++j) s.q[j] = simd::fma(t, V(b[j] - a[j]), V(a[j]));
+    if (!all_valid(s.q.data(), s)) return false;
+  }
+  return true;
+}
+
+// ---- scalar explanation --------------------------------------------------------------------
+
+void CollisionModel::world_spheres(std::span<const double> q, std::vector<Vec3d>& centres, std::vector<double>& radii) const {
+  model_->check_configuration(q);
+  KinematicsData<double> d(*model_);
+  forward_kinematics(*model_, q.data(), d);
+  const PackedRobot& R = *robot_;
+  centres.clear();
+  radii.clear();
+  // Robot spheres in double from the Model; attachment spheres from their double definition.
+  for (const Sphere& sp : model_->spheres) {
+    centres.push_back(apply(d.body_pose[sp.body], sp.centre));
+    radii.push_back(sp.radius);
+  }
+  for (const PackedLink& L : R.links) {
+    if (!L.attachment) continue;
+    const Attachment& at = (*attachments_)[L.source];
+    const Frame& f = model_->frames[model_->frame_index(at.frame)];
+    const Transformd t = compose(d.body_pose[f.body], compose(f.offset, at.offset));
+    for (const auto& [c, r] : at.spheres) {
+      centres.push_back(apply(t, c));
+      radii.push_back(r);
+    }
+  }
+}
+
+std::optional<CollisionReport> CollisionModel::explain(std::span<const double> q) const {
+  model_->check_configuration(q);
+  for (int j = 0; j < model_->dof_count(); ++j) {
+    const Dof& d = model_->dofs[j];
+    if (!d.bounded || (q[j] >= d.lower && q[j] <= d.upper)) continue;
+    CollisionReport r;
+    r.kind = CollisionReport::Kind::JointLimit;
+    r.joint = j;
+    r.joint_name = d.name;
+    r.value = q[j];
+    r.lower = d.lower;
+    r.upper = d.upper;
+    r.message = "joint " + std::to_string(j) + " (" + d.name + ") = " + fmt(q[j]) + " is outside its limits [" + fmt(d.lower) + ", " +
+                fmt(d.upper) + "]";
+    return r;
+  }
+  std::vector<Vec3d> c;
+  std::vector<double> rad;
+  world_spheres(q, c, rad);
+  const PackedRobot& R = *robot_;
+  std::optional<CollisionReport> best;
+  auto consider = [&](double clearance, auto&& fill) {
+    if (clearance >= 0 || (best && best->clearance <= clearance)) return;
+    CollisionReport r;
+    r.clearance = clearance;
+    fill(r);
+    best = r;
+  };
+  for (const PackedLink& L : R.links) {
+    for (int i = L.begin; i < L.end; ++i)
+      for (const Obstacle& o : env_->obstacles())
+        consider(o.clearance(c[i], rad[i]), [&](CollisionReport& r) {
+          r.kind = CollisionReport::Kind::Environment;
+          r.link = L.name;
+          r.link_is_attachment = L.attachment;
+          r.sphere = i - L.begin;
+          r.other = o.name;
+          r.obstacle_kind = o.kind;
+        });
+  }
+  auto pairs = R.attach_pairs;
+  pairs.insert(pairs.end(), R.self_pairs.begin(), R.self_pairs.end());
+  for (const auto& [a, b] : pairs) {
+    const PackedLink &A = R.links[a], &B = R.links[b];
+    for (int i = A.begin; i < A.end; ++i)
+      for (int j = B.begin; j < B.end; ++j) {
+        const Vec3d d = c[i] - c[j];
+        consider(std::sqrt(dot(d, d)) - rad[i] - rad[j], [&](CollisionReport& r) {
+          r.kind = CollisionReport::Kind::SelfCollision;
+          r.link = A.name;
+          r.link_is_attachment = A.attachment;
+          r.sphere = i - A.begin;
+          r.other = B.name;
+          r.other_is_attachment = B.attachment;
+          r.other_sphere = j - B.begin;
+        });
+      }
+  }
+  if (best) {
+    CollisionReport& r = *best;
+    const std::string who = std::string(r.link_is_attachment ? "attachment '" : "link '") + r.link + "' sphere " + std::to_string(r.sphere);
+    if (r.kind == CollisionReport::Kind::Environment)
+      r.message = who + " hits " + shape_kind_name(r.obstacle_kind) + " '" + r.other + "' (overlap " + fmt(-r.clearance) + " m)";
+    else
+      r.message = who + " hits " + (r.other_is_attachment ? "attachment '" : "link '") + r.other + "' sphere " +
+                  std::to_string(r.other_sphere) + " (overlap " + fmt(-r.clearance) + " m)";
+  }
+  return best;
+}
+
+#define VCMP_COLLISION_INSTANTIATE(V)                                                    \
+  template struct CollisionScratch<V>;                                                   \
+  template simd::Mask<V> CollisionModel::valid<V>(const V*, CollisionScratch<V>&) const; \
+  template bool CollisionModel::all_valid<V>(const V*, CollisionScratch<V>&) const;      \
+  template bool CollisionModel::motion_valid<V>(const float*, const float*, float, CollisionScratch<V>&, bool) const;
+
+VCMP_COLLISION_INSTANTIATE(float)
+#if defined(__AVX2__)
+VCMP_COLLISION_INSTANTIATE(simd::Lanes<8>)
+#endif
+#if defined(__AVX512F__)
+VCMP_COLLISION_INSTANTIATE(simd::Lanes<16>)
+#endif
+
+}  // namespace vcmp

@@ -1,0 +1,212 @@
+// Batched evaluation of one constraint: hinged residual and Jacobian, for any lane type.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "vcmp/constraint/constraint_set.hpp"
+#include "vcmp/constraint/so3.hpp"
+#include "vcmp/robot/kinematics.hpp"
+
+namespace vcmp {
+
+/// Poses of the listed bodies only (topological order, every ancestor listed before its child).
+template <class V>
+void forward_kinematics_bodies(const Model& m, const V* q, KinematicsData<V>& d, std::span<const int> bodies) {
+  for (const int b : bodies) {
+    const Body& body = m.bodies[b];
+    Transform<V> t = body.parent < 0 ? lift<V>(body.origin) : compose(d.body_pose[body.parent], lift<V>(body.origin));
+    if (body.type != JointType::Root) {
+      V value = q[body.dof];
+      if (body.multiplier != 1.0 || body.offset != 0.0) value = simd::fma(lift<V>(body.multiplier), value, lift<V>(body.offset));
+      if (body.type == JointType::Revolute) {
+        const auto [s, c] = simd::sincos(value);
+        for (int i = 0; i < 3; ++i) {
+          const V x = t.r[3 * i], y = t.r[3 * i + 1];
+          t.r[3 * i] = simd::fma(x, c, y * s);
+          t.r[3 * i + 1] = simd::fnma(x, s, y * c);
+        }
+      } else {
+        for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(t.r[3 * i + 2], value, t.p[i]);
+      }
+    }
+    d.body_pose[b] = t;
+  }
+}
+
+/// Per-thread memory for evaluating the constraints of one set.
+template <class V>
+struct EvalScratch {
+  std::optional<KinematicsData<V>> kin;
+  std::vector<V> ja, jb, value;
+  explicit EvalScratch(const ConstraintSet& set) {
+    const int nd = set.dof();
+    if (set.model()) kin.emplace(*set.model());
+    ja.assign(6 * nd, V(0));
+    jb.assign(6 * nd, V(0));
+    value.assign(std::max(set.max_rows(), 6), V(0));
+  }
+};
+
+namespace detail {
+
+template <class V>
+void apply_bounds(const Constraint& c, int nd, const V* f, V* e, V* J) {
+  for (int r = 0; r < c.rows; ++r) {
+    const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
+    e[r] = f[r] - simd::clamp(f[r], lo, hi);
+    if (c.lower[r] < c.upper[r]) {
+      const auto inside = so3::mask_and<V>(f[r] >= lo, f[r] <= hi);
+      V* row = J + r * nd;
+      for (int j = 0; j < nd; ++j) row[j] = simd::select(inside, V(0), row[j]);
+    }
+  }
+}
+
+template <class V>
+void pose_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* J) {
+  using S = simd::Scalar<V>;
+  const int nd = m.dof_count();
+  const KinematicsData<V>& kin = *s.kin;
+  const Transform<V> H = compose(frame_pose(m, kin, c.frame), lift<V>(c.offset));
+  point_jacobian(m, kin, m.frames[c.frame].body, translation(H), s.jb.data());
+  const Transform<V> T = lift<V>(c.target);
+  Transform<V> rel = H;  // pose of H in the base frame
+  Vec3<V> d{V(0), V(0), V(0)};
+  const bool relative = c.base_frame >= 0;
+  std::array<V, 9> M;  // R_T^T R_G^T: world vectors -> error frame
+  if (relative) {
+    const Transform<V> G = frame_pose(m, kin, c.base_frame);
+    point_jacobian(m, kin, m.frames[c.base_frame].body, translation(G), s.ja.data());
+    rel = compose(inverse(G), H);
+    d = translation(H) - translation(G);
+    const Transform<V> Mt = compose(G, T);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) M[3 * i + j] = Mt.r[3 * j + i];
+  } else {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) M[3 * i + j] = T.r[3 * j + i];
+  }
+  const Transform<V> E = compose(inverse(T), rel);
+  V theta;
+  const Vec3<V> phi = so3::log(E.r, &theta);
+  f[0] = E.p[0];
+  f[1] = E.p[1];
+  f[2] = E.p[2];
+  f[3] = phi.x;
+  f[4] = phi.y;
+  f[5] = phi.z;
+  const std::array<V, 9> L = so3::left_jacobian_inverse(phi, theta);
+  std::array<V, 9> N;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) N[3 * i + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
+  const V* jb = s.jb.data();
+  const V* ja = s.ja.data();
+  for (int col = 0; col < nd; ++col) {
+    V lx = jb[col], ly = jb[nd + col], lz = jb[2 * nd + col];
+    V ax = jb[3 * nd + col], ay = jb[4 * nd + col], az = jb[5 * nd + col];
+    if (relative) {
+      const V bx = ja[3 * nd + col], by = ja[4 * nd + col], bz = ja[5 * nd + col];
+      // v_H - v_G + d x w_G
+      lx = lx - ja[col] + simd::fnma(d.z, by, d.y * bz);
+      ly = ly - ja[nd + col] + simd::fnma(d.x, bz, d.z * bx);
+      lz = lz - ja[2 * nd + col] + simd::fnma(d.y, bx, d.x * by);
+      ax = ax - bx;
+      ay = ay - by;
+      az = az - bz;
+    }
+    for (int i = 0; i < 3; ++i) {
+      J[i * nd + col] = simd::fma(M[3 * i], lx, simd::fma(M[3 * i + 1], ly, M[3 * i + 2] * lz));
+      J[(3 + i) * nd + col] = simd::fma(N[3 * i], ax, simd::fma(N[3 * i + 1], ay, N[3 * i + 2] * az));
+    }
+  }
+  (void)S(0);
+}
+
+template <class V>
+void com_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* J) {
+  using S = simd::Scalar<V>;
+  const int nd = m.dof_count();
+  const Vec3<V> cm = centre_of_mass(m, *s.kin);
+  com_jacobian(m, *s.kin, s.ja.data());
+  const int n = static_cast<int>(c.polygon.size());
+  V best = V(S(1e30)), px = V(0), py = V(0), ux = V(0), uy = V(0), interior = V(0);
+  auto outside = simd::mask_false<V>();
+  for (int i = 0; i < n; ++i) {
+    const auto& a = c.polygon[i];
+    const auto& b = c.polygon[(i + 1) % n];
+    const double ex = b[0] - a[0], ey = b[1] - a[1], len2 = ex * ex + ey * ey, len = std::sqrt(len2);
+    const V rx = cm.x - lift<V>(a[0]), ry = cm.y - lift<V>(a[1]);
+    const V t = simd::fma(rx, lift<V>(ex / len2), ry * lift<V>(ey / len2));
+    const V tc = simd::clamp(t, V(0), V(S(1)));
+    const V qx = simd::fma(tc, lift<V>(ex), lift<V>(a[0])), qy = simd::fma(tc, lift<V>(ey), lift<V>(a[1]));
+    const V dx = cm.x - qx, dy = cm.y - qy;
+    const V dist2 = simd::fma(dx, dx, dy * dy);
+    outside = so3::mask_or<V>(outside, simd::fnma(lift<V>(ey), rx, lift<V>(ex) * ry) < V(0));
+    const auto closer = dist2 < best;
+    best = simd::select(closer, dist2, best);
+    px = simd::select(closer, qx, px);
+    py = simd::select(closer, qy, py);
+    ux = simd::select(closer, lift<V>(ex / len), ux);
+    uy = simd::select(closer, lift<V>(ey / len), uy);
+    interior = simd::select(closer, simd::select(so3::mask_and<V>(t > V(0), t < V(S(1))), V(S(1)), V(0)), interior);
+  }
+  f[0] = simd::select(outside, cm.x - px, V(0));
+  f[1] = simd::select(outside, cm.y - py, V(0));
+  // d(c - p)/dc = I - u u^T on an edge's interior, I at a vertex, 0 inside.
+  const V on = simd::select(outside, V(S(1)), V(0));
+  const V a00 = on * (V(S(1)) - interior * ux * ux), a01 = -on * interior * ux * uy, a11 = on * (V(S(1)) - interior * uy * uy);
+  const V* jc = s.ja.data();
+  for (int col = 0; col < nd; ++col) {
+    J[col] = simd::fma(a00, jc[col], a01 * jc[nd + col]);
+    J[nd + col] = simd::fma(a01, jc[col], a11 * jc[nd + col]);
+  }
+}
+
+template <class V>
+void distance_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* J) {
+  using S = simd::Scalar<V>;
+  const int nd = m.dof_count();
+  const Vec3<V> pa = apply(frame_pose(m, *s.kin, c.frame), lift<V>(c.point));
+  const Vec3<V> pb = apply(frame_pose(m, *s.kin, c.frame_b), lift<V>(c.point_b));
+  point_jacobian(m, *s.kin, m.frames[c.frame].body, pa, s.ja.data());
+  point_jacobian(m, *s.kin, m.frames[c.frame_b].body, pb, s.jb.data());
+  const Vec3<V> d = pa - pb;
+  const V len = simd::sqrt(squared_norm(d));
+  const V inv = V(S(1)) / simd::max(len, V(S(1e-12)));
+  const V ux = d.x * inv, uy = d.y * inv, uz = d.z * inv;
+  f[0] = len;
+  const V* ja = s.ja.data();
+  const V* jb = s.jb.data();
+  for (int col = 0; col < nd; ++col)
+    J[col] = simd::fma(ux, ja[col] - jb[col], simd::fma(uy, ja[nd + col] - jb[nd + col], uz * (ja[2 * nd + col] - jb[2 * nd + col])));
+}
+
+}  // namespace detail
+
+/// Hinged residual e (c.rows) and Jacobian J (c.rows x dof, row-major) of constraint c at q.
+/// Needs the poses of c.bodies (forward_kinematics_bodies) for robot constraints.
+template <class V>
+void evaluate(const ConstraintSet& set, const Constraint& c, const V* q, EvalScratch<V>& s, V* e, V* J) {
+  const int nd = set.dof();
+  for (int i = 0; i < c.rows * nd; ++i) J[i] = V(0);
+  V* f = s.value.data();
+  switch (c.type) {
+    case ConstraintType::Pose:
+      detail::pose_value(*set.model(), c, s, f, J);
+      break;
+    case ConstraintType::ComPolygon:
+      detail::com_value(*set.model(), c, s, f, J);
+      break;
+    case ConstraintType::Distance:
+      detail::distance_value(*set.model(), c, s, f, J);
+      break;
+    case ConstraintType::User:
+      c.user->get<V>()(q, f, J);
+      break;
+  }
+  detail::apply_bounds(c, nd, f, e, J);
+}
+
+}  // namespace vcmp

@@ -1,0 +1,66 @@
+// Batched projection of configurations onto the constraint manifold (one configuration per lane).
+//
+// Step per constraint (or per stack of all rows) with residual e and Jacobian J (k x n):
+//   InnerLM:          dq = J^T (J J^T + damping I)^-1 e      (k x k Cholesky)
+//   OuterLM:          dq = (J^T J + damping I)^-1 J^T e      (n x n Cholesky)
+//   GradientDescent:  dq = J^T e
+// then q -= rate * dq, with the step norm capped at max_step, and q clamped to the set's joint
+// limits after every step (unbounded coordinates are left alone). Cyclic mode takes one step per
+// violated constraint in the set's order; a lane has converged once a whole cycle finds every
+// constraint within tolerance (so no step was taken and every residual was measured at the final q).
+// Stacked mode takes one step on all rows together. A lane fails when it travels farther than
+// max_distance from its seed (it is then frozen) or when max_iterations cycles pass.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vcmp/constraint/constraint_set.hpp"
+#include "vcmp/constraint/evaluate.hpp"
+#include "vcmp/projection/cholesky.hpp"
+
+namespace vcmp {
+
+enum class ProjectionMethod { InnerLM, OuterLM, GradientDescent };
+enum class ProjectionCombination { Cyclic, Stacked };
+enum class ProjectMode { AllLanes, FirstLane };
+
+struct ProjectionSettings {
+  ProjectionMethod method = ProjectionMethod::InnerLM;
+  ProjectionCombination combination = ProjectionCombination::Cyclic;
+  double rate = 1.0;          // step scale (1 = full Gauss-Newton step)
+  double damping = 1e-4;      // lambda added to the diagonal of J J^T or J^T J
+  double tolerance = 1e-3;    // a constraint holds when its residual norm (m / rad mixed) is <= this
+  int max_iterations = 100;   // cycles (or stacked steps), including the final checking cycle
+  double max_step = 0.5;      // largest norm of one step (rad, m); larger steps are scaled down
+  double max_distance = 2.0;  // a lane farther than this from its seed (Euclidean in q) fails; <= 0: no limit
+};
+
+/// Names for settings fields, e.g. "inner_lm" (throws Error otherwise).
+ProjectionMethod projection_method_from_string(const std::string& s);
+std::string to_string(ProjectionMethod m);
+
+/// Per-thread memory for projecting batches of one ConstraintSet, plus the last call's statistics.
+template <class V>
+class ProjectionScratch {
+ public:
+  explicit ProjectionScratch(const ConstraintSet& set);
+  EvalScratch<V> eval;
+  std::vector<V> e, J, A, b, dq, seed;
+  std::vector<int> union_bodies;
+  // Statistics of the last project() call.
+  int iterations = 0;                 // cycles run
+  std::uint32_t diverged = 0;         // lanes stopped by the distance guard (bit i = lane i)
+  std::vector<double> lane_residual;  // per lane, largest constraint residual norm seen in the last cycle
+};
+
+template <class V>
+simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& settings, V* q, ProjectionScratch<V>& scratch,
+                      ProjectMode mode = ProjectMode::AllLanes);
+
+/// Double-precision projection of one configuration (same algorithm, V = double); returns success.
+bool project_reference(const ConstraintSet& set, const ProjectionSettings& settings, std::vector<double>& q, int* iterations = nullptr);
+
+}  // namespace vcmp
+
+#include "vcmp/projection/project_impl.hpp"

@@ -1,0 +1,203 @@
+// Implementation of project() (templates); explicit instantiations live in src/projection/.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace vcmp {
+
+template <class V>
+ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
+  const int nd = set.dof();
+  const int k = std::max(set.rows(), 1);
+  const int big = std::max(k, nd);
+  e.assign(k, V(0));
+  J.assign(static_cast<std::size_t>(k) * nd, V(0));
+  A.assign(static_cast<std::size_t>(big) * big, V(0));
+  b.assign(big, V(0));
+  dq.assign(nd, V(0));
+  seed.assign(nd, V(0));
+  std::set<int> u;
+  for (const auto& c : set.constraints()) u.insert(c.bodies.begin(), c.bodies.end());
+  union_bodies.assign(u.begin(), u.end());
+  lane_residual.assign(simd::width<V>, 0.0);
+}
+
+namespace detail {
+
+/// dq = step for residual e (k rows) and Jacobian J (k x n).
+template <class V>
+void projection_step(const ProjectionSettings& st, int k, int n, const V* e, const V* J, ProjectionScratch<V>& s) {
+  using S = simd::Scalar<V>;
+  const V lambda = lift<V>(st.damping);
+  V* A = s.A.data();
+  V* b = s.b.data();
+  V* dq = s.dq.data();
+  switch (st.method) {
+    case ProjectionMethod::InnerLM: {
+      for (int i = 0; i < k; ++i)
+        for (int j = 0; j <= i; ++j) {
+          V acc = V(0);
+          for (int c = 0; c < n; ++c) acc = simd::fma(J[i * n + c], J[j * n + c], acc);
+          A[i * k + j] = acc;
+        }
+      for (int i = 0; i < k; ++i) {
+        A[i * k + i] = A[i * k + i] + lambda;
+        b[i] = e[i];
+      }
+      solve_spd(A, b, k);
+      for (int c = 0; c < n; ++c) {
+        V acc = V(0);
+        for (int i = 0; i < k; ++i) acc = simd::fma(J[i * n + c], b[i], acc);
+        dq[c] = acc;
+      }
+      break;
+    }
+    case ProjectionMethod::OuterLM: {
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j <= i; ++j) {
+          V acc = V(0);
+          for (int r = 0; r < k; ++r) acc = simd::fma(J[r * n + i], J[r * n + j], acc);
+          A[i * n + j] = acc;
+        }
+      for (int i = 0; i < n; ++i) {
+        A[i * n + i] = A[i * n + i] + lambda;
+        V acc = V(0);
+        for (int r = 0; r < k; ++r) acc = simd::fma(J[r * n + i], e[r], acc);
+        b[i] = acc;
+      }
+      solve_spd(A, b, n);
+      for (int c = 0; c < n; ++c) dq[c] = b[c];
+      break;
+    }
+    case ProjectionMethod::GradientDescent: {
+      for (int c = 0; c < n; ++c) {
+        V acc = V(0);
+        for (int i = 0; i < k; ++i) acc = simd::fma(J[i * n + c], e[i], acc);
+        dq[c] = acc;
+      }
+      break;
+    }
+  }
+  (void)S(0);
+}
+
+/// q -= rate * dq on lanes in `move` (norm capped, limits clamped).
+template <class V>
+void apply_step(const ConstraintSet& set, const ProjectionSettings& st, const simd::Mask<V>& move, V* q, ProjectionScratch<V>& s) {
+  using S = simd::Scalar<V>;
+  const int n = set.dof();
+  const V* dq = s.dq.data();
+  V norm2 = V(0);
+  for (int c = 0; c < n; ++c) norm2 = simd::fma(dq[c], dq[c], norm2);
+  const V rate = lift<V>(st.rate);
+  V scale = rate;
+  if (st.max_step > 0) {
+    const V step = rate * simd::sqrt(norm2);
+    const V cap = lift<V>(st.max_step);
+    scale = simd::select(step > cap, rate * cap / simd::max(step, V(S(1e-30))), rate);
+  }
+  scale = simd::select(move, scale, V(0));
+  const auto& lo = set.lower_limits();
+  const auto& hi = set.upper_limits();
+  for (int c = 0; c < n; ++c) {
+    V v = simd::fnma(scale, dq[c], q[c]);
+    if (std::isfinite(lo[c])) v = simd::max(v, lift<V>(lo[c]));
+    if (std::isfinite(hi[c])) v = simd::min(v, lift<V>(hi[c]));
+    q[c] = simd::select(move, v, q[c]);
+  }
+}
+
+template <class V>
+V squared_sum(const V* e, int k) {
+  V s = V(0);
+  for (int i = 0; i < k; ++i) s = simd::fma(e[i], e[i], s);
+  return s;
+}
+
+}  // namespace detail
+
+template <class V>
+simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V* q, ProjectionScratch<V>& s, ProjectMode mode) {
+  using S = simd::Scalar<V>;
+  using M = simd::Mask<V>;
+  const int n = set.dof();
+  const Model* model = set.model();
+  const V tol2 = lift<V>(st.tolerance * st.tolerance);
+  const bool guard = st.max_distance > 0;
+  const V dist2 = lift<V>(st.max_distance * st.max_distance);
+  for (int c = 0; c < n; ++c) s.seed[c] = q[c];
+  M converged = simd::mask_false<V>();
+  M active = simd::mask_true<V>();
+  std::uint32_t diverged = 0;
+  V worst = V(0);
+  s.iterations = 0;
+  for (int it = 0; it < st.max_iterations && simd::any(active); ++it) {
+    s.iterations = it + 1;
+    worst = V(0);
+    if (st.combination == ProjectionCombination::Cyclic || set.size() == 1) {
+      M stepped = simd::mask_false<V>();
+      for (const Constraint& c : set.constraints()) {
+        if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, c.bodies);
+        evaluate(set, c, q, s.eval, s.e.data(), s.J.data());
+        const V r2 = detail::squared_sum(s.e.data(), c.rows);
+        worst = simd::max(worst, r2);
+        const M need = so3::mask_and<V>(active, r2 > tol2);
+        if (!simd::any(need)) continue;
+        detail::projection_step(st, c.rows, n, s.e.data(), s.J.data(), s);
+        detail::apply_step(set, st, need, q, s);
+        stepped = so3::mask_or<V>(stepped, need);
+      }
+      converged = so3::mask_or<V>(converged, so3::mask_and<V>(active, so3::mask_not<V>(stepped)));
+      active = so3::mask_and<V>(active, stepped);
+    } else {
+      if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, s.union_bodies);
+      int row = 0;
+      M ok = simd::mask_true<V>();
+      for (const Constraint& c : set.constraints()) {
+        evaluate(set, c, q, s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n);
+        const V r2 = detail::squared_sum(s.e.data() + row, c.rows);
+        worst = simd::max(worst, r2);
+        ok = so3::mask_and<V>(ok, r2 <= tol2);
+        row += c.rows;
+      }
+      converged = so3::mask_or<V>(converged, so3::mask_and<V>(active, ok));
+      active = so3::mask_and<V>(active, so3::mask_not<V>(ok));
+      if (simd::any(active)) {
+        detail::projection_step(st, row, n, s.e.data(), s.J.data(), s);
+        detail::apply_step(set, st, active, q, s);
+      }
+    }
+    if (guard && simd::any(active)) {
+      V d2 = V(0);
+      for (int c = 0; c < n; ++c) {
+        const V d = q[c] - s.seed[c];
+        d2 = simd::fma(d, d, d2);
+      }
+      const M far = so3::mask_and<V>(active, d2 > dist2);
+      diverged |= simd::bits<V>(far);
+      active = so3::mask_and<V>(active, so3::mask_not<V>(far));
+    }
+    if (mode == ProjectMode::FirstLane && simd::any(converged)) break;
+  }
+  s.diverged = diverged;
+  for (int i = 0; i < simd::width<V>; ++i) s.lane_residual[i] = std::sqrt(static_cast<double>(simd::lane(worst, i)));
+  (void)S(0);
+  return converged;
+}
+
+#define VCMP_PROJECT_EXTERN(V)                \
+  extern template class ProjectionScratch<V>; \
+  extern template simd::Mask<V> project<V>(const ConstraintSet&, const ProjectionSettings&, V*, ProjectionScratch<V>&, ProjectMode);
+VCMP_PROJECT_EXTERN(double)
+VCMP_PROJECT_EXTERN(float)
+#if defined(__AVX2__)
+VCMP_PROJECT_EXTERN(simd::Lanes<8>)
+#endif
+#if defined(__AVX512F__)
+VCMP_PROJECT_EXTERN(simd::Lanes<16>)
+#endif
+#undef VCMP_PROJECT_EXTERN
+
+}  // namespace vcmp

@@ -1,0 +1,203 @@
+// Projection from random seeds within 0.3 rad of manifold points, at every lane width; every
+// converged configuration is re-checked by the double-precision reference (max_violation).
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <random>
+
+#include "lanes.hpp"
+#include "problems.hpp"
+
+namespace vcmp {
+namespace {
+
+struct Outcome {
+  int total = 0, converged = 0, bad = 0, outside_limits = 0;
+  double worst = 0;  // largest reference residual among converged seeds
+};
+
+template <class V>
+Outcome run(const problems::Problem& p, const ProjectionSettings& st, const std::vector<std::vector<double>>& seeds,
+            ProjectMode mode = ProjectMode::AllLanes) {
+  Outcome o;
+  ProjectionScratch<V> scratch(*p.set);
+  const int W = simd::width<V>;
+  const auto& lo = p.set->lower_limits();
+  const auto& hi = p.set->upper_limits();
+  for (std::size_t first = 0; first < seeds.size(); first += W) {
+    auto q = testing::pack<V>(seeds, first);
+    const std::uint32_t ok = simd::bits<V>(project(*p.set, st, q.data(), scratch, mode));
+    for (int i = 0; i < W && first + i < seeds.size(); ++i) {
+      ++o.total;
+      const auto qi = testing::unpack(q, i);
+      for (std::size_t j = 0; j < qi.size(); ++j)
+        if (qi[j] < lo[j] - 1e-6 || qi[j] > hi[j] + 1e-6) ++o.outside_limits;
+      if (!((ok >> i) & 1u)) continue;
+      ++o.converged;
+      const double v = max_violation(*p.set, qi);
+      o.worst = std::max(o.worst, v);
+      if (v > st.tolerance) ++o.bad;
+    }
+  }
+  return o;
+}
+
+const problems::Problem& problem(int which) {
+  static const problems::Problem ps[4] = {problems::plane(), problems::line(), problems::bimanual(), problems::digit_stack()};
+  return ps[which];
+}
+
+template <class V>
+void expect_rate(int which, double rate, int count, ProjectionSettings st = {}) {
+  const auto& p = problem(which);
+  ASSERT_FALSE(p.manifold.empty()) << p.name;
+  // The manifold points really are on the manifold (reference check).
+  for (const auto& q : p.manifold) EXPECT_LT(max_violation(*p.set, q), 1e-6) << p.name;
+  const auto seeds = problems::seeds(p, count, 0.3, 42 + which);
+  const Outcome o = run<V>(p, st, seeds);
+  EXPECT_GE(o.converged, rate * o.total) << p.name << " width " << simd::width<V> << ": " << o.converged << "/" << o.total;
+  EXPECT_EQ(o.bad, 0) << p.name << " worst reference residual " << o.worst;
+  EXPECT_EQ(o.outside_limits, 0) << p.name;
+  std::printf("%s width %d: %d/%d converged, worst reference residual %.2e\n", p.name.c_str(), simd::width<V>, o.converged, o.total,
+              o.worst);
+}
+
+template <class V>
+void all_problems() {
+  expect_rate<V>(0, 0.99, 400);
+  expect_rate<V>(1, 0.99, 400);
+  expect_rate<V>(2, 0.99, 400);
+  expect_rate<V>(3, 0.95, 400);
+}
+
+TEST(Projection, Scalar) { all_problems<simd::Lanes<1>>(); }
+#if defined(__AVX2__)
+TEST(Projection, Avx2) { all_problems<simd::Lanes<8>>(); }
+#endif
+#if defined(__AVX512F__)
+TEST(Projection, Avx512) { all_problems<simd::Lanes<16>>(); }
+#endif
+TEST(Projection, DoubleReference) { all_problems<double>(); }
+
+TEST(Projection, OtherMethodsAndStacked) {
+  ProjectionSettings outer;
+  outer.method = ProjectionMethod::OuterLM;
+  expect_rate<simd::Default>(0, 0.99, 160, outer);
+  expect_rate<simd::Default>(2, 0.99, 160, outer);
+  ProjectionSettings gd;
+  gd.method = ProjectionMethod::GradientDescent;
+  gd.max_iterations = 200;
+  expect_rate<simd::Default>(0, 0.95, 160, gd);
+  ProjectionSettings stacked;
+  stacked.combination = ProjectionCombination::Stacked;
+  expect_rate<simd::Default>(3, 0.95, 160, stacked);
+}
+
+TEST(Projection, FirstLaneModeStopsEarly) {
+  const auto& p = problem(3);
+  const auto seeds = problems::seeds(p, 16, 0.3, 7);
+  ProjectionSettings st;
+  const Outcome all = run<simd::Default>(p, st, seeds, ProjectMode::AllLanes);
+  ProjectionScratch<simd::Default> s(*p.set);
+  auto q = testing::pack<simd::Default>(seeds, 0);
+  project(*p.set, st, q.data(), s, ProjectMode::AllLanes);
+  const int all_iters = s.iterations;
+  q = testing::pack<simd::Default>(seeds, 0);
+  const auto m = project(*p.set, st, q.data(), s, ProjectMode::FirstLane);
+  EXPECT_TRUE(simd::any(m));
+  EXPECT_LE(s.iterations, all_iters);
+  for (int i = 0; i < simd::width<simd::Default>; ++i)
+    if (simd::mask_lane<simd::Default>(m, i)) {
+      EXPECT_LE(max_violation(*p.set, testing::unpack(q, i)), st.tolerance);
+    }
+  EXPECT_GT(all.converged, 0);
+}
+
+TEST(Projection, DivergenceGuardStopsLanes) {
+  const auto& p = problem(2);
+  const auto seeds = problems::seeds(p, 8, 0.3, 9);
+  ProjectionSettings st;
+  st.max_distance = 1e-3;  // every seed needs to move more than this
+  ProjectionScratch<simd::Default> s(*p.set);
+  auto q = testing::pack<simd::Default>(seeds, 0);
+  const auto m = project(*p.set, st, q.data(), s);
+  EXPECT_FALSE(simd::any(m));
+  EXPECT_NE(s.diverged, 0u);
+  for (int i = 0; i < simd::width<simd::Default>; ++i) {
+    double d2 = 0;
+    const auto qi = testing::unpack(q, i);
+    for (std::size_t j = 0; j < qi.size(); ++j)
+      d2 += (qi[j] - seeds[std::min<std::size_t>(i, seeds.size() - 1)][j]) * (qi[j] - seeds[std::min<std::size_t>(i, seeds.size() - 1)][j]);
+    EXPECT_LT(std::sqrt(d2), 0.6);  // frozen after the first step that went too far (step cap 0.5)
+  }
+}
+
+TEST(Projection, JointLimitsClampAndAbstractSphere) {
+  // R^3 with bounds, unit sphere: seeds far out project onto the sphere inside the box [-0.9, 0.9]^3.
+  ConstraintSet set(3);
+  set.set_limits({-0.9, -0.9, -0.9}, {0.9, 0.9, 0.9});
+  set.add_user("unit_sphere", 1, [](const auto* q, auto* f, auto* J) {
+    f[0] = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - 1;
+    for (int i = 0; i < 3; ++i) J[i] = q[i] + q[i];
+  });
+  using V = simd::Default;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.9, 0.9);
+  std::vector<std::vector<double>> seeds;
+  for (int i = 0; i < 64; ++i) seeds.push_back({u(rng), u(rng), u(rng)});
+  ProjectionSettings st;
+  st.tolerance = 1e-5;
+  ProjectionScratch<V> s(set);
+  int converged = 0;
+  for (std::size_t first = 0; first < seeds.size(); first += simd::width<V>) {
+    auto q = testing::pack<V>(seeds, first);
+    const auto m = simd::bits<V>(project(set, st, q.data(), s));
+    for (int i = 0; i < simd::width<V>; ++i) {
+      const auto qi = testing::unpack(q, i);
+      for (double x : qi) EXPECT_LE(std::abs(x), 0.9 + 1e-7);
+      if (!((m >> i) & 1u))
+        std::printf("sphere seed not converged: %g %g %g -> %g %g %g\n", seeds[first + i][0], seeds[first + i][1], seeds[first + i][2],
+                    qi[0], qi[1], qi[2]);
+      if ((m >> i) & 1u) {
+        ++converged;
+        EXPECT_NEAR(std::sqrt(qi[0] * qi[0] + qi[1] * qi[1] + qi[2] * qi[2]), 1.0, 1e-5);
+      }
+    }
+  }
+  EXPECT_GE(converged, 60);
+}
+
+TEST(Projection, CyclicOrderAndAlreadySatisfied) {
+  // Seeds already on the manifold converge in one checking cycle and do not move.
+  const auto& p = problem(3);
+  ProjectionScratch<double> s(*p.set);
+  auto q = p.manifold[0];
+  const auto q0 = q;
+  EXPECT_TRUE(project(*p.set, ProjectionSettings{}, q.data(), s));
+  EXPECT_EQ(s.iterations, 1);
+  EXPECT_EQ(q, q0);
+}
+
+TEST(Cholesky, MatchesEigenAllSizes) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g;
+  for (int n = 1; n <= 32; ++n) {
+    Eigen::MatrixXd B(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) B(i, j) = g(rng);
+    const Eigen::MatrixXd A = B * B.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+    Eigen::VectorXd b(n);
+    for (int i = 0; i < n; ++i) b[i] = g(rng);
+    const Eigen::VectorXd x = A.llt().solve(b);
+    std::vector<double> a(n * n), y(n);
+    for (int i = 0; i < n; ++i) {
+      y[i] = b[i];
+      for (int j = 0; j < n; ++j) a[i * n + j] = A(i, j);
+    }
+    solve_spd(a.data(), y.data(), n);
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(y[i], x[i], 1e-8 * (1 + std::abs(x[i]))) << "n " << n;
+  }
+}
+
+}  // namespace
+}  // namespace vcmp

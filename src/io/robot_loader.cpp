@@ -224,6 +224,7 @@ struct Builtin {
 constexpr Builtin kBuiltins[] = {
     {"panda", "panda/panda.urdf", "panda/panda.srdf"},
     {"iiwa14", "iiwa14/iiwa14.urdf", "iiwa14/iiwa14.srdf"},
+    {"bimanual_iiwa14", "bimanual_iiwa14/bimanual_iiwa14.urdf", "bimanual_iiwa14/bimanual_iiwa14.srdf"},
 };
 
 }  // namespace

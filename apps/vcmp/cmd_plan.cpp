@@ -116,6 +116,10 @@ const Register check{
          for (const char* key : {"path", "simplified"}) {
            if (!r.contains(key)) continue;
            const auto path = read_result_path(*result, key);
+           for (std::size_t i = 0; i < path.size(); ++i)
+             if (static_cast<int>(path[i].size()) != p.model->dof_count())
+               throw Error(*result + ": field '" + key + "[" + std::to_string(i) + "]' has " + std::to_string(path[i].size()) +
+                           " values, expected " + std::to_string(p.model->dof_count()));
            if (auto v = validate(p, path, p.settings.resolution, key); !v.empty()) {
              std::printf("invalid: %s\n", v.c_str());
              return 1;

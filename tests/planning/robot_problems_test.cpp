@@ -1,0 +1,284 @@
+// Planning with the Panda: the shipped examples, McVAMP plane problems, generated problems,
+// bad input, and several planners on several threads at once.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "vcmp/io/problem.hpp"
+
+using namespace vcmp;
+using json = nlohmann::json;
+
+namespace {
+
+const std::string kExamples = std::string(VCMP_SOURCE_DIR) + "/examples/";
+const std::string kMcvamp = std::string(VCMP_SHARED_DIR) + "/benchmarks/mcvamp/";
+
+// Independent re-check: the double-precision constraint reference (violations) and the collision
+// explainer at every waypoint, gaps against the resolution, endpoints against the problem.
+void expect_valid(const Problem& p, const planning::PlanResult& r) {
+  ASSERT_TRUE(r.solved()) << r.reason;
+  for (const auto* path : {&r.path, &r.simplified}) {
+    ASSERT_GE(path->size(), 2u);
+    EXPECT_EQ(path->front(), p.start);
+    EXPECT_EQ(path->back(), p.goal);
+    for (std::size_t i = 0; i < path->size(); ++i) {
+      const auto& q = (*path)[i];
+      if (p.constraints) {
+        for (double v : violations(*p.constraints, q)) ASSERT_LE(v, p.projection.check_tolerance) << "waypoint " << i;
+      }
+      const auto hit = p.collision->explain(q);
+      ASSERT_FALSE(hit.has_value()) << "waypoint " << i << ": " << hit->message;
+      if (i) {
+        double g = 0;
+        for (std::size_t j = 0; j < q.size(); ++j) g += std::pow(q[j] - (*path)[i - 1][j], 2);
+        ASSERT_LE(std::sqrt(g), p.settings.resolution * (1 + 1e-6)) << "gap before waypoint " << i;
+      }
+    }
+    auto space = p.space<float>();
+    const auto c = planning::check_path(*space, *path, p.settings.resolution, p.constraints != nullptr, &p.start, &p.goal);
+    EXPECT_TRUE(c.ok) << c.message;
+  }
+  EXPECT_LE(r.simplified_cost, r.cost + 1e-9);
+}
+
+planning::PlanResult plan(const Problem& p) {
+  planning::Planner<simd::Default> planner(p.space(), p.settings);
+  return planner.plan(p.start, p.goal);
+}
+
+std::string error_of(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    load_problem_string(text, "bad.json", kExamples, overrides);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+json demo_json() {
+  std::ifstream in(kExamples + "panda_plane_demo.json");
+  return json::parse(in);
+}
+
+TEST(RobotProblems, ShippedExamplesPlanAndValidate) {
+  for (const char* name : {"panda_plane_demo.json", "panda_line.json", "panda_plane_mcvamp.json", "panda_maze.json"}) {
+    SCOPED_TRACE(name);
+    for (std::uint64_t seed : {1, 2}) {
+      const Problem p = load_problem(kExamples + name, {"seed=" + std::to_string(seed), "time_limit=5"});
+      ASSERT_TRUE(p.constraints);
+      expect_valid(p, plan(p));
+    }
+  }
+}
+
+TEST(RobotProblems, McvampPlaneSampleImports) {
+  // Every 8th problem of the public sample, cuboid counts 0 to 100.
+  for (int index = 0; index < 65; index += 8) {
+    SCOPED_TRACE(index);
+    const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
+                             R"(plane_problems_sample.json", "index": )" + std::to_string(index) + R"(}, "planner": {"time_limit": 5}})";
+    const Problem p = load_problem_string(text, "import.json", kExamples);
+    EXPECT_EQ(p.model->dof_count(), 7);
+    expect_valid(p, plan(p));
+  }
+}
+
+TEST(RobotProblems, McvampMazeImports) {
+  const std::string text = R"({"import": {"format": "mcvamp-maze", "problems": ")" + kMcvamp + R"(maze_pen_problems.json", "scene": ")" +
+                           kMcvamp + R"(maze_scene.json", "index": 7}})";
+  const Problem p = load_problem_string(text, "maze.json", kExamples);
+  EXPECT_EQ(p.environment->size(), 26u);
+  ASSERT_EQ(p.attachments.size(), 1u);
+  EXPECT_EQ(p.attachments[0].spheres.size(), 9u);
+  // The seeds are within the region's +-1 cm height band, so they satisfy it as given.
+  for (double v : violations(*p.constraints, p.start)) EXPECT_LE(v, p.projection.check_tolerance);
+  for (double v : violations(*p.constraints, p.goal)) EXPECT_LE(v, p.projection.check_tolerance);
+  EXPECT_FALSE(p.collision->explain(p.start).has_value());
+}
+
+// Generated problems: the demo's constraint with random boxes, random seeds on the manifold.
+TEST(RobotProblems, GeneratedProblems) {
+  planning::Rng rng(42);
+  int solved = 0, total = 0;
+  for (int k = 0; k < 6; ++k) {
+    json j = demo_json();
+    json boxes = json::array();
+    const int count = static_cast<int>(rng.below(20));
+    for (int i = 0; i < count; ++i) {
+      const double h = rng.uniform(0.02, 0.05);
+      boxes.push_back({{"name", "g" + std::to_string(i)},
+                       {"center", {rng.uniform(0.3, 0.8), rng.uniform(-0.6, 0.6), rng.uniform(0.0, 0.8)}},
+                       {"half_extents", {h, h, h}}});
+    }
+    j["environment"]["cuboids"] = boxes;
+    j["planner"]["seed"] = k + 1;
+    j["planner"]["time_limit"] = 3;
+    Problem p;
+    try {
+      p = load_problem_string(j.dump(), "generated.json", kExamples);
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("hits"), std::string::npos) << e.what();  // a box on the start or goal
+      continue;
+    }
+    ++total;
+    const auto r = plan(p);
+    if (!r.solved()) continue;
+    ++solved;
+    expect_valid(p, r);
+  }
+  EXPECT_GE(total, 3);
+  EXPECT_EQ(solved, total);
+}
+
+TEST(RobotProblems, UnconstrainedProblem) {
+  json j = demo_json();
+  j.erase("constraints");
+  const Problem p = load_problem_string(j.dump(), "free.json", kExamples);
+  EXPECT_FALSE(p.constraints);
+  const auto r = plan(p);
+  ASSERT_TRUE(r.solved()) << r.reason;
+  for (const auto* path : {&r.path, &r.simplified}) {
+    auto space = p.space<float>();
+    const auto c = planning::check_path(*space, *path, p.settings.resolution, false, &p.start, &p.goal);
+    EXPECT_TRUE(c.ok) << c.message;
+  }
+}
+
+TEST(RobotProblems, ThreadsGiveTheSinglethreadedPaths) {
+  const Problem p = load_problem(kExamples + "panda_plane_demo.json");
+  constexpr int kRuns = 4;
+  std::vector<planning::PlanResult> single(kRuns), threaded(kRuns);
+  auto run = [&p](int i) {
+    planning::PlannerSettings s = p.settings;
+    s.seed = 10 + i;
+    planning::Planner<simd::Default> planner(p.space(), s);
+    return planner.plan(p.start, p.goal);
+  };
+  for (int i = 0; i < kRuns; ++i) single[i] = run(i);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kRuns; ++i) threads.emplace_back([&, i] { threaded[i] = run(i); });
+  for (auto& t : threads) t.join();
+  for (int i = 0; i < kRuns; ++i) {
+    ASSERT_TRUE(single[i].solved());
+    EXPECT_EQ(single[i].path, threaded[i].path) << "seed " << 10 + i;
+    EXPECT_EQ(single[i].simplified, threaded[i].simplified);
+    EXPECT_EQ(single[i].iterations, threaded[i].iterations);
+  }
+  EXPECT_NE(single[0].path, single[1].path);
+}
+
+TEST(RobotProblems, StartOrGoalOffTheManifoldOrColliding) {
+  json j = demo_json();
+  j["start"][0] = 0.3;  // moves the hand off the plane, farther than the allowed seed distance
+  j["projection"] = {{"seed_distance", 0.05}};
+  std::string e = error_of(j.dump());
+  EXPECT_NE(e.find("start is not near the constraint manifold"), std::string::npos) << e;
+  EXPECT_NE(e.find("'hand_level_on_plane'"), std::string::npos) << e;
+  j = demo_json();
+  j["environment"]["cuboids"].push_back({{"name", "on_goal"}, {"center", {0.29, -0.62, 0.44}}, {"half_extents", {0.05, 0.05, 0.05}}});
+  e = error_of(j.dump());
+  EXPECT_NE(e.find("goal is invalid"), std::string::npos) << e;
+  EXPECT_NE(e.find("'on_goal'"), std::string::npos) << e;
+  j = demo_json();
+  j["goal"][3] = -0.01;  // beyond panda_joint4's upper limit
+  e = error_of(j.dump());
+  EXPECT_NE(e.find("goal"), std::string::npos) << e;
+}
+
+TEST(RobotProblems, BadInputNamesTheField) {
+  auto with = [](auto edit) {
+    json j = demo_json();
+    edit(j);
+    return j.dump();
+  };
+  EXPECT_NE(error_of("{ not json").find("malformed JSON"), std::string::npos);
+  std::string e = error_of(with([](json& j) { j["colour"] = "red"; }));
+  EXPECT_NE(e.find("unknown key 'colour'"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["planner"]["rnage"] = 1; }));
+  EXPECT_NE(e.find("unknown key 'rnage'"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["environment"]["cuboids"][0]["colour"] = 1; }));
+  EXPECT_NE(e.find("environment.cuboids[0]"), std::string::npos) << e;
+  EXPECT_NE(e.find("'colour'"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["start"] = {0, 1, 2}; }));
+  EXPECT_NE(e.find("field 'start' must have 7 values, has 3"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["robot"] = "no_such_robot"; }));
+  EXPECT_NE(e.find("field 'robot'"), std::string::npos) << e;
+  EXPECT_NE(e.find("no_such_robot"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["constraints"][0]["frame"] = "no_such_frame"; }));
+  EXPECT_NE(e.find("no_such_frame"), std::string::npos) << e;
+  EXPECT_NE(e.find("constraints[0]"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["planner"]["resolution"] = 2.0; }));
+  EXPECT_NE(e.find("'resolution'"), std::string::npos) << e;
+  EXPECT_NE(e.find("'range'"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["planner"]["range"] = "far"; }));
+  EXPECT_NE(e.find("planner.range"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["environment"]["cuboids"][0]["half_extents"][1] = -1; }));
+  EXPECT_NE(e.find("half_extents"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["constraints"][0]["reference"]["orientation_wxyz"] = {1, 1, 0, 0}; }));
+  EXPECT_NE(e.find("unit quaternion"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["constraints"][0]["type"] = "teleport"; }));
+  EXPECT_NE(e.find("'teleport'"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["import"] = {{"format", "mcvamp-plane"}, {"problems", "x.json"}}; }));
+  EXPECT_NE(e.find("cannot be given together with 'import'"), std::string::npos) << e;
+  e = error_of(R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + R"(plane_problems_sample.json", "index": 65}})");
+  EXPECT_NE(e.find("has 65 problems"), std::string::npos) << e;
+  e = error_of(R"({"import": {"format": "mcvamp-cube", "problems": "x"}})");
+  EXPECT_NE(e.find("'mcvamp-cube'"), std::string::npos) << e;
+  e = error_of(demo_json().dump(), {"resolution=0.9"});
+  EXPECT_NE(e.find("'resolution'"), std::string::npos) << e;
+  e = error_of(demo_json().dump(), {"no_such=1"});
+  EXPECT_NE(e.find("unknown setting 'no_such'"), std::string::npos) << e;
+  EXPECT_THROW(load_problem("/no/such/problem.json"), Error);
+}
+
+// The CLI: exit status 0 solved, 1 unsolved or invalid path, 2 bad input; validate catches tampering.
+int run(const std::string& args) {
+  const int rc = std::system((std::string(VCMP_CLI) + " " + args + " > /dev/null 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(Cli, PlanValidateDemo) {
+  const std::string dir = testing::TempDir();
+  const std::string res = dir + "/h4_result.json", problem = kExamples + "panda_plane_demo.json";
+  ASSERT_EQ(run("plan " + problem + " -o " + res + " --seed 3"), 0);
+  EXPECT_EQ(run("validate " + problem + " " + res), 0);
+  json r;
+  {
+    std::ifstream in(res);
+    r = json::parse(in);
+  }
+  EXPECT_TRUE(r["solved"].get<bool>());
+  EXPECT_EQ(r["settings"]["seed"], 3);
+  EXPECT_GT(r["planning_time_ns"].get<long long>(), 0);
+  // Tamper: move a middle waypoint off the plane, then make a gap.
+  const std::string bad = dir + "/h4_bad.json";
+  auto write = [&](const json& j) {
+    std::ofstream out(bad);
+    out << j.dump();
+  };
+  json t = r;
+  t["simplified"][t["simplified"].size() / 2][0] = t["simplified"][t["simplified"].size() / 2][0].get<double>() + 0.02;
+  write(t);
+  EXPECT_EQ(run("validate " + problem + " " + bad), 1);
+  t = r;
+  t["path"].erase(t["path"].size() / 2);
+  t["path"].erase(t["path"].size() / 2);
+  write(t);
+  EXPECT_EQ(run("validate " + problem + " " + bad), 1);
+  t = r;
+  t["path"][0] = {0, 0, 0};
+  write(t);
+  EXPECT_EQ(run("validate " + problem + " " + bad), 2);
+  EXPECT_EQ(run("plan " + problem + " --set max_iterations=3"), 1);
+  EXPECT_EQ(run("plan " + problem + " --set bogus=1"), 2);
+  EXPECT_EQ(run("plan /no/such/file.json"), 2);
+  EXPECT_EQ(run("demo"), 0);
+  EXPECT_EQ(run("demo --robot iiwa14"), 2);
+}
+
+}  // namespace

@@ -9,3 +9,6 @@ vcmp_test(robot ${VCMP_KDL_PARSER_LIB} ${orocos_kdl_LIBRARIES} dart dart-utils-u
 if(TARGET test_robot)
   target_include_directories(test_robot SYSTEM PRIVATE ${VCMP_KDL_PARSER_INCLUDE} ${orocos_kdl_INCLUDE_DIRS})
 endif()
+# Debian's DART is built for baseline x86-64 (16-byte Eigen alignment); with -march=native Eigen
+# would align its fixed-size members to 64 bytes and DART's classes would differ in layout.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/test_com_dart.cpp PROPERTIES COMPILE_DEFINITIONS EIGEN_MAX_ALIGN_BYTES=16)

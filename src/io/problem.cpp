@@ -119,7 +119,20 @@ json read_json(const std::string& path, const std::string& what) {
   }
 }
 
+// "${VCMP_SHARED_DIR}/..." names the read-only data folder: the environment variable
+// VCMP_SHARED_DIR, else ../shared beside the source tree.
+std::string shared_directory() {
+  if (const char* env = std::getenv("VCMP_SHARED_DIR"); env && *env) return env;
+  if (*VCMP_SOURCE_EXAMPLE_DIR) {
+    const fs::path d = (fs::path(VCMP_SOURCE_EXAMPLE_DIR) / ".." / ".." / "shared").lexically_normal();
+    if (fs::is_directory(d)) return d.string();
+  }
+  throw Error("a path uses ${VCMP_SHARED_DIR}, but the environment variable VCMP_SHARED_DIR is not set");
+}
+
 std::string resolve(const std::string& base, const std::string& p) {
+  static const std::string kShared = "${VCMP_SHARED_DIR}";
+  if (p.rfind(kShared, 0) == 0) return (fs::path(shared_directory()).string() + p.substr(kShared.size()));
   if (p.empty() || fs::path(p).is_absolute()) return p;
   return (fs::path(base) / p).lexically_normal().string();
 }
@@ -449,7 +462,8 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
   Problem p;
   p.source = source;
   const Node root{doc, source, ""};
-  root.object({"description", "robot", "start", "goal", "environment", "attachments", "constraints", "planner", "projection", "import"});
+  root.object({"description", "robot", "joint_limits", "start", "goal", "environment", "attachments", "constraints", "planner",
+               "projection", "import"});
   // Robot.
   if (root.has("robot")) {
     const Node r = root["robot"];
@@ -470,6 +484,21 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
     p.model = std::make_shared<Model>(load_robot("panda"));
   } else {
     root.fail("is missing the required key 'robot'");
+  }
+  // Optional {"joint name": [lower, upper]}: narrower (or first) limits, e.g. for a floating base.
+  if (root.has("joint_limits")) {
+    const Node jl = root["joint_limits"];
+    if (!jl.j.is_object()) jl.fail("must be an object {\"joint\": [lower, upper]}");
+    auto m = std::make_shared<Model>(*p.model);
+    for (auto it = jl.j.begin(); it != jl.j.end(); ++it) {
+      const Node e = jl[it.key()];
+      const auto v = e.numbers(2);
+      if (!(v[0] <= v[1])) e.fail("has lower " + std::to_string(v[0]) + " above upper " + std::to_string(v[1]));
+      auto d = std::find_if(m->dofs.begin(), m->dofs.end(), [&](const auto& x) { return x.name == it.key(); });
+      if (d == m->dofs.end()) e.fail("names a coordinate that robot '" + m->name + "' does not have");
+      d->lower = v[0], d->upper = v[1], d->bounded = true;
+    }
+    p.model = m;
   }
   const std::string eef = "panda_grasptarget";
   if (root.has("import")) {

@@ -1,0 +1,386 @@
+// Whole-robot checks: environment against FCL, self-collision against a brute-force double check,
+// attachments, joint limits and motion validation, at every lane width.
+#include "common.hpp"
+#include "vcmp/robot/kinematics.hpp"
+
+namespace vcmp::testing {
+namespace {
+
+template <class V>
+class Robot : public ::testing::Test {};
+TYPED_TEST_SUITE(Robot, LaneTypes);
+
+struct WorldSphere {
+  Vec3d c;
+  double r;
+  int body;
+  std::string link;
+};
+
+// World spheres of the robot by double FK (Model spheres), plus the attachment's spheres placed
+// through frame_pose (independent of the checker's packing).
+std::vector<WorldSphere> world_spheres(const Model& m, const std::vector<double>& q, const Attachment* att, int* robot_count) {
+  KinematicsData<double> d(m);
+  forward_kinematics(m, q.data(), d);
+  std::vector<WorldSphere> out;
+  for (const Sphere& s : m.spheres) out.push_back({apply(d.body_pose[s.body], s.centre), s.radius, s.body, m.collision_links[s.link].name});
+  *robot_count = static_cast<int>(out.size());
+  if (att) {
+    const int f = m.frame_index(att->frame);
+    const Transformd t = compose(frame_pose(m, d, f), att->offset);
+    for (const auto& [c, r] : att->spheres) out.push_back({apply(t, c), r, m.frames[f].body, att->name});
+  }
+  return out;
+}
+
+Attachment pen() {
+  Attachment a;
+  a.name = "pen";
+  a.frame = "panda_grasptarget";
+  for (int i = 0; i < 9; ++i) a.spheres.push_back({{0, 0, 0.02 * i}, 0.01});
+  return a;
+}
+
+Environment random_scene(std::mt19937& rng, int n) {
+  Environment env;
+  std::uniform_real_distribution<double> u(0, 1);
+  const ShapeKind kinds[] = {ShapeKind::Sphere, ShapeKind::Capsule, ShapeKind::Cylinder, ShapeKind::Cuboid};
+  for (int i = 0; i < n; ++i)
+    add_random_obstacle(env, rng, kinds[i % 4], random_vec(rng, {-0.7, -0.7, 0.0}, {0.7, 0.7, 1.1}), 0.04 + 0.08 * u(rng), i % 8 == 3);
+  return env;
+}
+
+// Reference verdict from FCL: +1 colliding, 0 free, -1 within the band (skipped).
+int fcl_verdict(const std::vector<WorldSphere>& spheres, int robot_count, const std::vector<std::shared_ptr<fcl::CollisionObjectd>>& obs,
+                const Environment& env, const Model& m) {
+  bool hit = false, band = false;
+  for (const WorldSphere& s : spheres)
+    for (std::size_t k = 0; k < obs.size(); ++k) {
+      Vec3d lo, hi;
+      env.obstacles()[k].bounds(lo, hi);
+      // Cheap conservative skip: the sphere's box misses the obstacle's box by more than the band.
+      if (s.c.x + s.r < lo.x - 1e-3 || s.c.x - s.r > hi.x + 1e-3 || s.c.y + s.r < lo.y - 1e-3 || s.c.y - s.r > hi.y + 1e-3 ||
+          s.c.z + s.r < lo.z - 1e-3 || s.c.z - s.r > hi.z + 1e-3)
+        continue;
+      const double d = fcl_ball_distance(*obs[k], s.c, s.r);
+      if (std::abs(d) < kBand) band = true;
+      if (d < 0) hit = true;
+    }
+  // Attachment spheres against robot links on other bodies.
+  for (std::size_t a = robot_count; a < spheres.size(); ++a)
+    for (int i = 0; i < robot_count; ++i) {
+      if (spheres[i].body == spheres[a].body) continue;
+      const Vec3d d = spheres[a].c - spheres[i].c;
+      const double gap = std::sqrt(dot(d, d)) - spheres[a].r - spheres[i].r;
+      if (std::abs(gap) < kBand) band = true;
+      if (gap < 0) hit = true;
+    }
+  (void)m;
+  return band ? -1 : hit ? 1 : 0;
+}
+
+TYPED_TEST(Robot, EnvironmentAgreesWithFcl) {
+  using V = TypeParam;
+  constexpr int W = simd::width<V>;
+  const auto model = panda();
+  std::mt19937 rng(11 + W);
+  int cases = 0, in_band = 0, colliding = 0;
+  for (int scene = 0; scene < 12; ++scene) {
+    const auto env = std::make_shared<const Environment>(random_scene(rng, 10));
+    const bool with_pen = scene % 2 == 1;
+    const Attachment att = pen();
+    const CollisionModel cm(model, env, with_pen ? std::vector<Attachment>{att} : std::vector<Attachment>{}, false);
+    CollisionScratch<V> scratch(cm);
+    std::vector<std::shared_ptr<fcl::CollisionObjectd>> obs;
+    for (const Obstacle& o : env->obstacles()) obs.push_back(fcl_object(o));
+    for (int batch = 0; batch < 256 / W; ++batch) {
+      std::vector<std::vector<double>> qs;
+      for (int i = 0; i < W; ++i) qs.push_back(random_configuration(*model, rng));
+      const auto q = pack_lanes<V>(qs);
+      const std::uint32_t valid = simd::bits<V>(cm.valid(q.data(), scratch));
+      bool all_ref = true, any_band = false;
+      for (int i = 0; i < W; ++i) {
+        int rc = 0;
+        const auto spheres = world_spheres(*model, qs[i], with_pen ? &att : nullptr, &rc);
+        const int v = fcl_verdict(spheres, rc, obs, *env, *model);
+        ++cases;
+        if (v < 0) {
+          ++in_band;
+          any_band = true;
+          continue;
+        }
+        colliding += v;
+        all_ref = all_ref && v == 0;
+        EXPECT_EQ(v == 0, bool((valid >> i) & 1u)) << "scene " << scene << " lane " << i;
+      }
+      if (!any_band) EXPECT_EQ(cm.all_valid(q.data(), scratch), all_ref);
+    }
+  }
+  std::cout << "[ lanes " << W << " ] whole robot vs FCL: " << cases << " configurations, " << colliding << " colliding, " << in_band
+            << " within the band\n";
+  EXPECT_GT(colliding, cases / 10);
+  EXPECT_LT(colliding, cases * 9 / 10);
+}
+
+TYPED_TEST(Robot, SelfCollisionAgreesWithBruteForce) {
+  using V = TypeParam;
+  constexpr int W = simd::width<V>;
+  const auto model = panda();
+  const CollisionModel cm(model, std::make_shared<const Environment>());
+  CollisionScratch<V> scratch(cm);
+  std::mt19937 rng(5 + W);
+  int cases = 0, colliding = 0, in_band = 0;
+  for (int batch = 0; batch < 4096 / W; ++batch) {
+    std::vector<std::vector<double>> qs;
+    for (int i = 0; i < W; ++i) qs.push_back(random_configuration(*model, rng));
+    const auto q = pack_lanes<V>(qs);
+    const std::uint32_t valid = simd::bits<V>(cm.valid(q.data(), scratch));
+    for (int i = 0; i < W; ++i) {
+      KinematicsData<double> d(*model);
+      forward_kinematics(*model, qs[i].data(), d);
+      bool hit = false, band = false;
+      for (const auto& [a, b] : model->self_pairs) {
+        const CollisionLink &la = model->collision_links[a], &lb = model->collision_links[b];
+        for (int s = la.sphere_begin; s < la.sphere_end; ++s)
+          for (int t = lb.sphere_begin; t < lb.sphere_end; ++t) {
+            const Sphere &p = model->spheres[s], &r = model->spheres[t];
+            const Vec3d diff = apply(d.body_pose[p.body], p.centre) - apply(d.body_pose[r.body], r.centre);
+            const double gap = std::sqrt(dot(diff, diff)) - p.radius - r.radius;
+            hit = hit || gap < 0;
+            band = band || std::abs(gap) < kBand;
+          }
+      }
+      ++cases;
+      if (band) {
+        ++in_band;
+        continue;
+      }
+      colliding += hit;
+      EXPECT_EQ(!hit, bool((valid >> i) & 1u)) << "lane " << i;
+    }
+  }
+  std::cout << "[ lanes " << W << " ] self-collision: " << cases << " configurations, " << colliding << " colliding, " << in_band
+            << " within the band\n";
+  EXPECT_GT(colliding, cases / 20);
+  EXPECT_LT(colliding, cases * 19 / 20);
+}
+
+// A configuration with the hand pointing down over the table area (found once, deterministic).
+std::vector<double> hand_down() { return {0.0, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785}; }
+
+TYPED_TEST(Robot, PenHitsWallAndWithAttachmentsDoesNotChangeTheOriginal) {
+  using V = TypeParam;
+  const auto model = panda();
+  const auto q0 = hand_down();
+  int rc = 0;
+  const Attachment att = pen();
+  const auto spheres = world_spheres(*model, q0, &att, &rc);
+  // A thin wall through the pen's tip sphere, below the hand and fingers.
+  const Vec3d tip = spheres.back().c;
+  auto env = std::make_shared<Environment>();
+  env->add_cuboid("wall", tip, {0.1, 0.1, 0.005});
+  for (int i = 0; i < rc; ++i) ASSERT_GT(env->obstacles()[0].clearance(spheres[i].c, spheres[i].r), 0.005) << spheres[i].link;
+
+  const CollisionModel bare(model, env);
+  const CollisionModel held = bare.with_attachments({att});
+  std::vector<std::vector<double>> qs{q0};
+  const auto q = pack_lanes<V>(qs);
+  CollisionScratch<V> s1(bare), s2(held);
+  EXPECT_TRUE(bare.all_valid(q.data(), s1));
+  EXPECT_FALSE(held.all_valid(q.data(), s2));
+  EXPECT_EQ(simd::bits<V>(held.valid(q.data(), s2)), 0u);
+  // The original is unchanged (and one scratch serves both models).
+  EXPECT_TRUE(bare.attachments().empty());
+  EXPECT_TRUE(bare.all_valid(q.data(), s2));
+  const auto r = held.explain(q0);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, CollisionReport::Kind::Environment);
+  EXPECT_EQ(r->link, "pen");
+  EXPECT_TRUE(r->link_is_attachment);
+  EXPECT_EQ(r->other, "wall");
+  EXPECT_NE(r->message.find("pen"), std::string::npos);
+  EXPECT_NE(r->message.find("wall"), std::string::npos);
+  EXPECT_FALSE(bare.explain(q0));
+}
+
+TYPED_TEST(Robot, AttachmentTouchLinks) {
+  using V = TypeParam;
+  const auto model = panda();
+  const auto q0 = hand_down();
+  KinematicsData<double> d(*model);
+  forward_kinematics(*model, q0.data(), d);
+  // A ball fixed to panda_link6 that, at q0, sits on the first sphere of panda_hand (body 7).
+  const CollisionLink& hand = model->collision_links[model->collision_link_index("panda_hand")];
+  const Sphere& hs = model->spheres[hand.sphere_begin];
+  const Vec3d world = apply(d.body_pose[hs.body], hs.centre);
+  const int f6 = model->frame_index("panda_link6");
+  const Vec3d local = apply(inverse(frame_pose(*model, d, f6)), world);
+  Attachment a;
+  a.name = "blob";
+  a.frame = "panda_link6";
+  a.spheres = {{local, 0.01}};
+  const CollisionModel none(model, std::make_shared<const Environment>());
+  const CollisionModel cm = none.with_attachments({a});
+  CollisionScratch<V> s(cm);
+  std::vector<std::vector<double>> qs{q0};
+  const auto q = pack_lanes<V>(qs);
+  ASSERT_TRUE(none.all_valid(q.data(), s));
+  EXPECT_FALSE(cm.all_valid(q.data(), s));
+  const auto r = cm.explain(q0);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->kind, CollisionReport::Kind::SelfCollision);
+  EXPECT_EQ(r->link, "blob");
+  EXPECT_EQ(r->other, "panda_hand");
+  // Declaring the links it touches (every link of body 7 within reach) makes it valid.
+  a.touch_links = {"panda_hand", "panda_link7", "panda_leftfinger", "panda_rightfinger"};
+  const CollisionModel touching = none.with_attachments({a});
+  EXPECT_TRUE(touching.all_valid(q.data(), s)) << touching.explain(q0)->message;
+  EXPECT_FALSE(touching.explain(q0));
+  // On the hand's own body the same ball is never checked against the hand.
+  Attachment b;
+  b.name = "in_hand";
+  b.frame = "panda_hand";
+  b.spheres = {{hs.centre, 0.05}};
+  const auto& hf = model->frames[model->frame_index("panda_hand")];
+  b.spheres = {{apply(inverse(hf.offset), hs.centre), 0.05}};
+  EXPECT_TRUE(none.with_attachments({b}).all_valid(q.data(), s));
+}
+
+TEST(Robot, AttachmentErrorsNameTheAttachment) {
+  const auto model = panda();
+  const CollisionModel cm(model, std::make_shared<const Environment>());
+  Attachment a = pen();
+  a.frame = "no_such_frame";
+  try {
+    (void)cm.with_attachments({a});
+    FAIL() << "unknown frame accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("pen"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no_such_frame"), std::string::npos) << e.what();
+  }
+  a = pen();
+  a.spheres[3].second = -0.1;
+  EXPECT_THROW((void)cm.with_attachments({a}), Error);
+  a = pen();
+  a.touch_links = {"panda_nose"};
+  try {
+    (void)cm.with_attachments({a});
+    FAIL() << "unknown touch link accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("panda_nose"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)cm.with_attachments({pen(), pen()}), Error);  // duplicate name
+}
+
+TYPED_TEST(Robot, JointLimitsPerLane) {
+  using V = TypeParam;
+  constexpr int W = simd::width<V>;
+  const auto model = panda();
+  const CollisionModel cm(model, std::make_shared<const Environment>(), {}, false);
+  CollisionScratch<V> s(cm);
+  const auto q0 = hand_down();
+  ASSERT_FALSE(cm.explain(q0));
+  for (int j = 0; j < model->dof_count(); ++j) {
+    for (int side = 0; side < 2; ++side) {
+      std::vector<std::vector<double>> qs(W, q0);
+      // Odd lanes go 1 mrad beyond the limit.
+      for (int i = 1; i < W; i += 2) qs[i][j] = side ? model->dofs[j].upper + 1e-3 : model->dofs[j].lower - 1e-3;
+      if (W == 1) qs[0][j] = side ? model->dofs[j].upper + 1e-3 : model->dofs[j].lower - 1e-3;
+      const auto q = pack_lanes<V>(qs);
+      std::uint32_t expect = 0;
+      for (int i = 0; i < W; i += 2) expect |= 1u << i;
+      if (W == 1) expect = 0;
+      EXPECT_EQ(simd::bits<V>(cm.valid(q.data(), s)), expect) << "joint " << j;
+      const auto r = cm.explain(qs[W == 1 ? 0 : 1]);
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->kind, CollisionReport::Kind::JointLimit);
+      EXPECT_EQ(r->joint, j);
+      EXPECT_NE(r->message.find(model->dofs[j].name), std::string::npos);
+    }
+  }
+  // Exactly at the limits is valid.
+  std::vector<double> lo, hi;
+  for (const Dof& d : model->dofs) lo.push_back(d.lower), hi.push_back(d.upper);
+  EXPECT_FALSE(cm.explain(lo) && cm.explain(lo)->kind == CollisionReport::Kind::JointLimit);
+  std::vector<std::vector<double>> qs{lo};
+  auto q = pack_lanes<V>(qs);
+  EXPECT_TRUE(cm.all_valid(q.data(), s));
+  qs = {hi};
+  q = pack_lanes<V>(qs);
+  EXPECT_TRUE(cm.all_valid(q.data(), s));
+  EXPECT_THROW(cm.explain(std::vector<double>(3, 0.0)), Error);
+}
+
+// Dense scalar reference for an edge: the float one-lane checker at the same points motion_valid
+// must visit (i / n, i = 1..n-1, n = ceil(length / resolution)).
+bool reference_edge(const CollisionModel& cm, const std::vector<float>& a, const std::vector<float>& b, float res) {
+  CollisionScratch<float> s(cm);
+  double len2 = 0;
+  for (std::size_t j = 0; j < a.size(); ++j) len2 += double(b[j] - a[j]) * double(b[j] - a[j]);
+  const int n = std::max(1, static_cast<int>(std::ceil(std::sqrt(len2) / res)));
+  std::vector<float> q(a.size());
+  for (int i = 1; i < n; ++i) {
+    const float t = static_cast<float>(i) * (1.0f / static_cast<float>(n));
+    for (std::size_t j = 0; j < a.size(); ++j) q[j] = std::fma(t, b[j] - a[j], a[j]);
+    if (!cm.all_valid(q.data(), s)) return false;
+  }
+  return true;
+}
+
+TYPED_TEST(Robot, MotionValidation) {
+  using V = TypeParam;
+  const auto model = panda();
+  const int nd = model->dof_count();
+  // A wall in front of the robot; a sweep of joint 1 carries the arm through it.
+  auto env = std::make_shared<Environment>();
+  env->add_cuboid("wall", {0.5, 0.0, 0.5}, {0.02, 0.08, 0.6});
+  const CollisionModel cm(model, env);
+  CollisionScratch<V> s(cm);
+  std::vector<float> a{-1.0f, 0.3f, 0.0f, -1.5f, 0.0f, 1.8f, 0.785f}, b = a;
+  b[0] = 1.0f;
+  ASSERT_FALSE(cm.explain(std::vector<double>(a.begin(), a.end())));
+  ASSERT_FALSE(cm.explain(std::vector<double>(b.begin(), b.end())));
+  {
+    std::vector<double> mid(a.begin(), a.end());
+    mid[0] = 0;
+    ASSERT_TRUE(cm.explain(mid));  // the middle of the edge is in the wall
+  }
+  EXPECT_FALSE(cm.motion_valid(a.data(), b.data(), 0.01f, s));
+  EXPECT_FALSE(reference_edge(cm, a, b, 0.01f));
+  // A free edge on the far side of the robot.
+  std::vector<float> c{2.0f, 0.3f, 0.0f, -1.5f, 0.0f, 1.8f, 0.785f}, e = c;
+  e[0] = 2.8f;
+  EXPECT_TRUE(reference_edge(cm, c, e, 0.001f));
+  EXPECT_TRUE(cm.motion_valid(c.data(), e.data(), 1.0f / 64, s));
+  EXPECT_TRUE(cm.motion_valid(c.data(), e.data(), 1.0f / 64, s, true));
+  // Endpoints: checked only on request.
+  std::vector<float> in_wall = a;
+  in_wall[0] = 0.0f;
+  std::vector<float> near = in_wall;
+  near[0] = 0.0f + 1e-4f;
+  EXPECT_TRUE(cm.motion_valid(in_wall.data(), near.data(), 0.01f, s));
+  EXPECT_FALSE(cm.motion_valid(in_wall.data(), near.data(), 0.01f, s, true));
+  EXPECT_FALSE(cm.motion_valid(near.data(), in_wall.data(), 0.01f, s, true));
+
+  // Resolution respected: random edges in a cluttered scene agree with the reference points.
+  std::mt19937 rng(21);
+  const auto clutter = std::make_shared<const Environment>(random_scene(rng, 12));
+  const CollisionModel cc(model, clutter);
+  CollisionScratch<V> sc(cc);
+  int rejected = 0, edges = 0;
+  for (int k = 0; k < 150; ++k) {
+    const auto qa = random_configuration(*model, rng), qb = random_configuration(*model, rng);
+    std::vector<float> fa(qa.begin(), qa.end()), fb(qb.begin(), qb.end());
+    for (int j = 0; j < nd; ++j) fb[j] = fa[j] + 0.15f * (fb[j] - fa[j]);  // short edges: both outcomes occur
+    const float res = k % 2 ? 0.05f : 0.01f;
+    const bool ref = reference_edge(cc, fa, fb, res);
+    EXPECT_EQ(cc.motion_valid(fa.data(), fb.data(), res, sc), ref) << "edge " << k;
+    rejected += !ref;
+    ++edges;
+  }
+  EXPECT_GT(rejected, 10);
+  EXPECT_LT(rejected, edges - 10);
+}
+
+}  // namespace
+}  // namespace vcmp::testing

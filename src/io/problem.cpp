@@ -372,7 +372,11 @@ std::vector<double> prepare_endpoint(const Problem& p, const std::vector<double>
 
 void finish(Problem& p, const std::vector<std::string>& overrides) {
   for (const auto& kv : overrides) apply_setting(p, kv);
-  p.settings.check();
+  try {
+    p.settings.check();
+  } catch (const Error& e) {
+    throw Error(p.source + ": " + e.what());
+  }
   check_projection(p, p.source);
   if (!p.environment) p.environment = std::make_shared<Environment>();
   p.collision = std::make_shared<CollisionModel>(p.model, p.environment, p.attachments);
@@ -470,7 +474,8 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
     try {
       if (r.j.is_string()) {
         const std::string name = r.string();
-        const bool builtin = std::find(builtin_robots().begin(), builtin_robots().end(), name) != builtin_robots().end();
+        const auto names = builtin_robots();
+        const bool builtin = std::find(names.begin(), names.end(), name) != names.end();
         p.model = std::make_shared<Model>(load_robot(builtin ? name : resolve(base, name)));
       } else {
         r.object({"urdf", "srdf"});

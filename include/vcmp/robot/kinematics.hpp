@@ -2,21 +2,91 @@
 // A configuration batch is `const V* q` with q[j] holding coordinate j for every lane.
 #pragma once
 
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "vcmp/robot/model.hpp"
 
 namespace vcmp {
 
-/// Per-thread scratch for kinematics of one batch (Pinocchio-style Data).
+/// Per-thread scratch for kinematics of one batch (Pinocchio-style Data), with the model's
+/// constants converted once to the lane scalar type (so the kernels broadcast them from memory).
 template <class V>
 struct KinematicsData {
+  using S = simd::Scalar<V>;
   std::vector<Transform<V>> body_pose;  // world pose of each body
   std::vector<V> sx, sy, sz;            // world centres of every collision sphere
   std::vector<Vec3<V>> moment;          // scratch for com_jacobian
+  std::vector<S> origin;                // 12 per body: r[9], p[3] of Body::origin
+  std::vector<S> centre;                // 3 per sphere: Sphere::centre
+  struct Run {
+    int body, begin, end;  // consecutive spheres [begin, end) on one body
+  };
+  std::vector<Run> runs;
+  bool identity_root = false;  // body 0 is a fixed root at the world origin
+  // Structure of the constants, found once: most joint origins rotate by multiples of 90 degrees
+  // and most offsets have zero coordinates. Entries within the lane precision of 0 or +-1 are
+  // snapped (for float, |error| < 1e-7 relative to float's 6e-8 resolution; exact for double).
+  std::vector<std::int8_t> column_source;  // 3 per body: the one row k with b.r[3k+j] = +-1, or -1 (general)
+  std::vector<std::uint8_t> p_mask;        // per body: bit k set if origin p[k] != 0
+  std::vector<std::uint8_t> c_mask;        // per sphere: bit k set if centre[k] != 0
+
   explicit KinematicsData(const Model& m)
-      : body_pose(m.bodies.size()), sx(m.spheres.size()), sy(m.spheres.size()), sz(m.spheres.size()), moment(m.bodies.size()) {}
+      : body_pose(m.bodies.size()), sx(m.spheres.size()), sy(m.spheres.size()), sz(m.spheres.size()), moment(m.bodies.size()) {
+    constexpr double snap = std::is_same_v<S, float> ? 1e-7 : 0.0;
+    auto snapped = [&](double v) -> S {
+      if (std::abs(v) <= snap) return S(0);
+      if (std::abs(std::abs(v) - 1) <= snap) return v > 0 ? S(1) : S(-1);
+      return static_cast<S>(v);
+    };
+    for (const Body& b : m.bodies) {
+      const std::size_t at = origin.size();
+      for (double v : b.origin.r) origin.push_back(snapped(v));
+      std::uint8_t pm = 0;
+      for (int k = 0; k < 3; ++k) {
+        origin.push_back(snapped(b.origin.p[k]));
+        if (origin.back() != S(0)) pm |= 1u << k;
+      }
+      p_mask.push_back(pm);
+      for (int j = 0; j < 3; ++j) {
+        int src = -1, count = 0;
+        for (int k = 0; k < 3; ++k)
+          if (origin[at + 3 * k + j] != S(0)) ++count, src = k;
+        const bool unit = count == 1 && std::abs(origin[at + 3 * src + j]) == S(1);
+        column_source.push_back(static_cast<std::int8_t>(unit ? src : -1));
+      }
+    }
+    for (int i = 0; i < m.sphere_count(); ++i) {
+      const Sphere& sp = m.spheres[i];
+      centre.insert(centre.end(), {snapped(sp.centre.x), snapped(sp.centre.y), snapped(sp.centre.z)});
+      c_mask.push_back(
+          static_cast<std::uint8_t>((centre[3 * i] != S(0)) | (centre[3 * i + 1] != S(0)) << 1 | (centre[3 * i + 2] != S(0)) << 2));
+      if (runs.empty() || runs.back().body != sp.body)
+        runs.push_back({sp.body, i, i + 1});
+      else
+        runs.back().end = i + 1;
+    }
+    if (!m.bodies.empty()) {
+      const Transformd id = Transformd::identity();
+      const Body& root = m.bodies[0];
+      identity_root = root.type == JointType::Root && root.parent < 0 && root.origin.r == id.r && root.origin.p == id.p;
+    }
+  }
 };
+
+/// a * b with b given as 12 scalars (r[9] row-major, p[3]).
+template <class V>
+inline Transform<V> compose_scalars(const Transform<V>& a, const simd::Scalar<V>* b) {
+  Transform<V> o;
+  for (int i = 0; i < 3; ++i) {
+    const V a0 = a.r[3 * i], a1 = a.r[3 * i + 1], a2 = a.r[3 * i + 2];
+    for (int j = 0; j < 3; ++j) o.r[3 * i + j] = simd::fma(a0, V(b[j]), simd::fma(a1, V(b[3 + j]), a2 * V(b[6 + j])));
+    o.p[i] = simd::fma(a0, V(b[9]), simd::fma(a1, V(b[10]), simd::fma(a2, V(b[11]), a.p[i])));
+  }
+  return o;
+}
 
 /// World poses of all bodies.
 template <class V>
@@ -24,7 +94,28 @@ void forward_kinematics(const Model& m, const V* q, KinematicsData<V>& d) {
   const int n = m.body_count();
   for (int b = 0; b < n; ++b) {
     const Body& body = m.bodies[b];
-    Transform<V> t = body.parent < 0 ? lift<V>(body.origin) : compose(d.body_pose[body.parent], lift<V>(body.origin));
+    const simd::Scalar<V>* o = &d.origin[12 * b];
+    Transform<V> t;
+    if (body.parent < 0 || (body.parent == 0 && d.identity_root)) {  // parent at the world origin
+      for (int i = 0; i < 9; ++i) t.r[i] = V(o[i]);
+      for (int i = 0; i < 3; ++i) t.p[i] = V(o[9 + i]);
+    } else {
+      const Transform<V>& a = d.body_pose[body.parent];
+      const std::int8_t* src = &d.column_source[3 * b];
+      for (int j = 0; j < 3; ++j) {
+        if (src[j] >= 0) {  // column j of the product is +-column src of a
+          const V sign(o[3 * src[j] + j]);
+          for (int i = 0; i < 3; ++i) t.r[3 * i + j] = a.r[3 * i + src[j]] * sign;
+        } else {
+          for (int i = 0; i < 3; ++i)
+            t.r[3 * i + j] = simd::fma(a.r[3 * i], V(o[j]), simd::fma(a.r[3 * i + 1], V(o[3 + j]), a.r[3 * i + 2] * V(o[6 + j])));
+        }
+      }
+      t.p = a.p;
+      for (int k = 0; k < 3; ++k)
+        if (d.p_mask[b] >> k & 1u)
+          for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(a.r[3 * i + k], V(o[9 + k]), t.p[i]);
+    }
     if (body.type != JointType::Root) {
       V value = q[body.dof];
       if (body.multiplier != 1.0 || body.offset != 0.0) value = simd::fma(lift<V>(body.multiplier), value, lift<V>(body.offset));
@@ -46,13 +137,24 @@ void forward_kinematics(const Model& m, const V* q, KinematicsData<V>& d) {
 /// World centres of all collision spheres (after forward_kinematics).
 template <class V>
 void sphere_centres(const Model& m, KinematicsData<V>& d) {
-  const int n = m.sphere_count();
-  for (int s = 0; s < n; ++s) {
-    const Sphere& sp = m.spheres[s];
-    const Vec3<V> c = apply(d.body_pose[sp.body], lift<V>(sp.centre));
-    d.sx[s] = c.x;
-    d.sy[s] = c.y;
-    d.sz[s] = c.z;
+  (void)m;
+  for (const auto& run : d.runs) {
+    const Transform<V> t = d.body_pose[run.body];  // kept in registers across the run
+    for (int s = run.begin; s < run.end; ++s) {
+      const simd::Scalar<V>* c = &d.centre[3 * s];
+      V x = t.p[0], y = t.p[1], z = t.p[2];
+      const unsigned mask = d.c_mask[s];
+      for (int k = 0; k < 3; ++k)
+        if (mask >> k & 1u) {
+          const V w(c[k]);
+          x = simd::fma(t.r[k], w, x);
+          y = simd::fma(t.r[3 + k], w, y);
+          z = simd::fma(t.r[6 + k], w, z);
+        }
+      d.sx[s] = x;
+      d.sy[s] = y;
+      d.sz[s] = z;
+    }
   }
 }
 

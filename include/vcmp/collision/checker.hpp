@@ -67,7 +67,19 @@ struct PackedLink {
   bool attachment = false;
   int source = 0;  // Model::collision_links index or attachment index
 };
+struct FkBody {  // one body of the kinematic tree with its constant origin, for the checker's FK
+  int parent = -1, dof = -1;
+  JointType type = JointType::Root;
+  float multiplier = 1, offset = 0;
+  float r[9], p[3];          // origin (parent body -> this body at q = 0)
+  bool permutation = false;  // r is a signed permutation: column j = sign[j] * e_perm[j]
+  int perm[3] = {0, 1, 2};
+  bool negate[3] = {false, false, false};
+  bool p_zero[3] = {false, false, false};
+};
 struct PackedRobot {
+  std::vector<FkBody> bodies;
+  int max_link_spheres = 0;
   std::vector<PackedLink> links;  // robot collision links, then attachments
   std::vector<float> x, y, z, r;  // sphere centres in the body frame, radii
   std::vector<int> env_order;     // links in the order they are checked against the environment
@@ -85,6 +97,11 @@ struct CollisionScratch {
   std::vector<V> lx, ly, lz;  // link bounding-sphere centres (world)
   std::vector<V> sx, sy, sz;  // sphere centres (world), filled per link on demand
   std::vector<unsigned char> placed;
+  struct MaskSlot {
+    simd::Mask<V> m;  // (a struct so that bool masks avoid std::vector<bool>)
+  };
+  std::vector<MaskSlot> mask_a, mask_b;  // candidate spheres of a link pair
+  std::vector<int> index_a, index_b;
   std::vector<V> q;        // configurations for motion validation
   std::vector<int> order;  // coarse-to-fine batch order
   explicit CollisionScratch(const CollisionModel& cm);

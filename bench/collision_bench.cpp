@@ -1,0 +1,296 @@
+// Collision checking of Panda (spherized, SRDF, self-collision on) at lane widths 16, 8, 1:
+//   valid/<scene>/<configs>/<lanes>: ns per configuration (counter ns_per_config) for the empty
+//     scene, 20 and 100 random small cubes, the McVAMP maze with the pen attached and the sphere cage;
+//     configs "random" (uniform in the limits), "free" (collision-free only: nothing exits early) and,
+//     for the maze, "near_problems" (the 200 maze start/goal configurations, perturbed by +-0.05 rad).
+//   brute/<scene>/<configs>/<lanes>: the same verdict without the hierarchy (every sphere against every
+//     obstacle, every sphere pair): the baseline the hierarchical checker is compared against.
+//   fk/<lanes>: forward kinematics + all sphere centres only (a floor for the cost).
+//   motion/<scene>/<lanes>: motion_valid of collision-free 1-rad edges at 64 checks per radian.
+#include <benchmark/benchmark.h>
+
+#include <bit>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "vcmp/collision/checker.hpp"
+#include "vcmp/io/robot_loader.hpp"
+#include "vcmp/io/scene.hpp"
+
+namespace {
+
+using namespace vcmp;
+
+const std::string kShared = VCMP_SHARED_DIR;
+
+std::shared_ptr<const Model> panda() {
+  static const auto m =
+      std::make_shared<const Model>(load_urdf(kShared + "/robots/panda/panda_spherized.urdf", kShared + "/robots/panda/panda.srdf"));
+  return m;
+}
+
+Environment random_cubes(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> x(-0.8, 0.8), z(0.0, 1.0), h(0.01, 0.03);
+  Environment env;
+  for (int i = 0; i < n; ++i) {
+    const double s = h(rng);
+    env.add_cuboid("cube" + std::to_string(i), {x(rng), x(rng), z(rng)}, {s, s, s});
+  }
+  return env;
+}
+
+const CollisionModel& scene(const std::string& name) {
+  static std::map<std::string, CollisionModel> cache;
+  if (auto it = cache.find(name); it != cache.end()) return it->second;
+  const auto m = panda();
+  std::shared_ptr<const Environment> env;
+  std::vector<Attachment> atts;
+  if (name == "empty") env = std::make_shared<const Environment>();
+  if (name == "cubes20") env = std::make_shared<const Environment>(random_cubes(20, 20));
+  if (name == "cubes100") env = std::make_shared<const Environment>(random_cubes(100, 100));
+  if (name == "maze_pen") {
+    const std::string f = kShared + "/benchmarks/mcvamp/maze_scene.json";
+    env = std::make_shared<const Environment>(load_scene_file(f));
+    atts = load_scene_attachments(f, *m);
+  }
+  if (name == "sphere_cage")
+    env = std::make_shared<const Environment>(load_scene_file(kShared + "/benchmarks/mcvamp/embedded_scenes.json#panda_sphere_cage"));
+  return cache.emplace(name, CollisionModel(m, env, atts)).first->second;
+}
+
+std::vector<double> random_q(const Model& m, std::mt19937& rng) {
+  std::vector<double> q;
+  for (const Dof& d : m.dofs) q.push_back(static_cast<float>(std::uniform_real_distribution<double>(d.lower + 1e-6, d.upper - 1e-6)(rng)));
+  return q;
+}
+
+bool free_q(const CollisionModel& cm, const std::vector<double>& q) {
+  static thread_local std::unique_ptr<CollisionScratch<float>> s;
+  if (!s) s = std::make_unique<CollisionScratch<float>>(cm);
+  const std::vector<float> f(q.begin(), q.end());
+  return cm.all_valid(f.data(), *s);
+}
+
+// 1024 configurations of the given distribution.
+std::vector<std::vector<double>> configs(const std::string& name, const std::string& dist) {
+  const CollisionModel& cm = scene(name);
+  const Model& m = cm.model();
+  std::mt19937 rng(7);
+  std::vector<std::vector<double>> out;
+  if (dist == "near_problems") {
+    std::ifstream in(kShared + "/benchmarks/mcvamp/maze_pen_problems.json");
+    const auto probs = nlohmann::json::parse(in);
+    std::vector<std::vector<double>> seeds;
+    for (const auto& p : probs) {
+      seeds.push_back(p["problem_start"].get<std::vector<double>>());
+      seeds.push_back(p["problem_end"].get<std::vector<double>>());
+    }
+    std::uniform_real_distribution<double> u(-0.05, 0.05);
+    while (out.size() < 1024) {
+      auto q = seeds[out.size() % seeds.size()];
+      for (int j = 0; j < m.dof_count(); ++j) q[j] = static_cast<float>(std::clamp(q[j] + u(rng), m.dofs[j].lower, m.dofs[j].upper));
+      out.push_back(q);
+    }
+    return out;
+  }
+  for (int tries = 0; out.size() < 1024 && tries < 2000000; ++tries) {
+    auto q = random_q(m, rng);
+    if (dist == "free" && !free_q(cm, q)) continue;
+    out.push_back(q);
+  }
+  return out;
+}
+
+template <class V>
+std::vector<std::vector<V>> pack(const std::vector<std::vector<double>>& qs) {
+  constexpr int W = simd::width<V>;
+  std::vector<std::vector<V>> out;
+  for (std::size_t b = 0; b + W <= qs.size(); b += W) {
+    std::vector<V> q(qs[0].size(), V(0.0f));
+    for (std::size_t j = 0; j < q.size(); ++j)
+      for (int i = 0; i < W; ++i) simd::set_lane(q[j], i, static_cast<float>(qs[b + i][j]));
+    out.push_back(q);
+  }
+  return out;
+}
+
+template <class M>
+M m_and(const M& a, const M& b) {
+  if constexpr (std::is_same_v<M, bool>)
+    return a && b;
+  else
+    return a & b;
+}
+template <class M>
+M m_or(const M& a, const M& b) {
+  if constexpr (std::is_same_v<M, bool>)
+    return a || b;
+  else
+    return a | b;
+}
+
+// Baseline: the same verdict without bounding spheres or a BVH and without early exit.
+template <class V>
+struct Brute {
+  const CollisionModel& cm;
+  KinematicsData<V> kin;
+  std::vector<V> x, y, z;
+  explicit Brute(const CollisionModel& c) : cm(c), kin(c.model()) {
+    const auto& R = c.packed_robot();
+    x.resize(R.x.size());
+    y.resize(R.x.size());
+    z.resize(R.x.size());
+  }
+  simd::Mask<V> valid(const V* q) {
+    using M = simd::Mask<V>;
+    const auto& R = cm.packed_robot();
+    const auto& E = cm.packed_environment();
+    M ok = simd::mask_true<V>();
+    for (int j : R.bounded) ok = m_and(ok, m_and(q[j] >= V(R.lower[j]), q[j] <= V(R.upper[j])));
+    forward_kinematics(cm.model(), q, kin);
+    for (const auto& L : R.links)
+      for (int i = L.begin; i < L.end; ++i) {
+        const auto c = apply(kin.body_pose[L.body], Vec3<V>{V(R.x[i]), V(R.y[i]), V(R.z[i])});
+        x[i] = c.x, y[i] = c.y, z[i] = c.z;
+      }
+    M hit = simd::mask_false<V>();
+    for (const auto& o : E.obstacles)
+      for (std::size_t i = 0; i < R.x.size(); ++i) hit = m_or(hit, collision::ball_hits(o, x[i], y[i], z[i], R.r[i]));
+    for (const auto* pairs : {&R.self_pairs, &R.attach_pairs})
+      for (const auto& [a, b] : *pairs)
+        for (int i = R.links[a].begin; i < R.links[a].end; ++i)
+          for (int k = R.links[b].begin; k < R.links[b].end; ++k)
+            hit = m_or(hit, collision::balls_overlap(x[i], y[i], z[i], x[k], y[k], z[k], R.r[i] + R.r[k]));
+    return m_and(ok, simd::Mask<V>(!hit));
+  }
+};
+
+template <class V>
+void set_counters(benchmark::State& st) {
+  st.SetItemsProcessed(st.iterations() * simd::width<V>);
+  st.counters["ns_per_config"] = benchmark::Counter(static_cast<double>(st.iterations()) * simd::width<V> * 1e-9,
+                                                    benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+template <class V>
+void bm_valid(benchmark::State& st, std::string name, std::string dist) {
+  const CollisionModel& cm = scene(name);
+  CollisionScratch<V> s(cm);
+  const auto qs = pack<V>(configs(name, dist));
+  std::size_t i = 0, valid = 0;
+  for (auto _ : st) {
+    const auto m = cm.valid(qs[i].data(), s);
+    valid += std::popcount(simd::bits<V>(m));
+    benchmark::DoNotOptimize(valid);
+    if (++i == qs.size()) i = 0;
+  }
+  set_counters<V>(st);
+  st.counters["valid_fraction"] = static_cast<double>(valid) / (static_cast<double>(st.iterations()) * simd::width<V>);
+}
+
+template <class V>
+void bm_brute(benchmark::State& st, std::string name, std::string dist) {
+  const CollisionModel& cm = scene(name);
+  Brute<V> b(cm);
+  const auto qs = pack<V>(configs(name, dist));
+  std::size_t i = 0, valid = 0;
+  for (auto _ : st) {
+    valid += std::popcount(simd::bits<V>(b.valid(qs[i].data())));
+    benchmark::DoNotOptimize(valid);
+    if (++i == qs.size()) i = 0;
+  }
+  set_counters<V>(st);
+  st.counters["valid_fraction"] = static_cast<double>(valid) / (static_cast<double>(st.iterations()) * simd::width<V>);
+}
+
+template <class V>
+void bm_fk(benchmark::State& st) {
+  const Model& m = *panda();
+  KinematicsData<V> d(m);
+  const auto qs = pack<V>(configs("empty", "random"));
+  std::size_t i = 0;
+  for (auto _ : st) {
+    forward_kinematics(m, qs[i].data(), d);
+    sphere_centres(m, d);
+    benchmark::DoNotOptimize(d.sx.data());
+    benchmark::ClobberMemory();
+    if (++i == qs.size()) i = 0;
+  }
+  set_counters<V>(st);
+}
+
+// Collision-free edges of joint-space length 1 rad (checked densely at 1/1024 rad).
+std::vector<std::pair<std::vector<float>, std::vector<float>>> free_edges(const std::string& name) {
+  const CollisionModel& cm = scene(name);
+  const Model& m = cm.model();
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<std::pair<std::vector<float>, std::vector<float>>> out;
+  CollisionScratch<float> s(cm);
+  for (int tries = 0; out.size() < 32 && tries < 200000; ++tries) {
+    const auto qa = random_q(m, rng);
+    std::vector<double> dir(m.dof_count());
+    double len = 0;
+    for (double& v : dir) len += (v = n(rng)) * v;
+    len = std::sqrt(len);
+    std::vector<float> a(qa.begin(), qa.end()), b(a.size());
+    bool inside = true;
+    for (int j = 0; j < m.dof_count(); ++j) {
+      b[j] = static_cast<float>(qa[j] + dir[j] / len);
+      inside = inside && b[j] > m.dofs[j].lower && b[j] < m.dofs[j].upper;
+    }
+    if (!inside || !cm.motion_valid(a.data(), b.data(), 1.0f / 1024, s, true)) continue;
+    out.emplace_back(a, b);
+  }
+  return out;
+}
+
+template <class V>
+void bm_motion(benchmark::State& st, std::string name) {
+  const CollisionModel& cm = scene(name);
+  CollisionScratch<V> s(cm);
+  const auto edges = free_edges(name);
+  std::size_t i = 0, ok = 0;
+  for (auto _ : st) {
+    ok += cm.motion_valid(edges[i].first.data(), edges[i].second.data(), 1.0f / 64, s);
+    benchmark::DoNotOptimize(ok);
+    if (++i == edges.size()) i = 0;
+  }
+  if (ok != static_cast<std::size_t>(st.iterations())) st.SkipWithError("a free edge was rejected");
+  st.counters["edges"] = static_cast<double>(edges.size());
+}
+
+template <class V>
+void register_width(const std::string& w) {
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases{{"empty", {"random"}},
+                                                                            {"cubes20", {"random", "free"}},
+                                                                            {"cubes100", {"random", "free"}},
+                                                                            {"maze_pen", {"random", "free", "near_problems"}},
+                                                                            {"sphere_cage", {"random", "free"}}};
+  for (const auto& [name, dists] : cases)
+    for (const auto& d : dists) {
+      benchmark::RegisterBenchmark(("valid/" + name + "/" + d + "/" + w).c_str(), bm_valid<V>, name, d);
+      benchmark::RegisterBenchmark(("brute/" + name + "/" + d + "/" + w).c_str(), bm_brute<V>, name, d);
+    }
+  benchmark::RegisterBenchmark(("fk/" + w).c_str(), bm_fk<V>);
+  for (const char* name : {"empty", "maze_pen", "sphere_cage"})
+    benchmark::RegisterBenchmark(("motion/" + std::string(name) + "/" + w).c_str(), bm_motion<V>, std::string(name));
+}
+
+const bool registered = [] {
+#if defined(__AVX512F__)
+  register_width<simd::Lanes<16>>("16");
+#endif
+#if defined(__AVX2__)
+  register_width<simd::Lanes<8>>("8");
+#endif
+  register_width<float>("1");
+  return true;
+}();
+
+}  // namespace

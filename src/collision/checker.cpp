@@ -494,29 +494,12 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
     const M hb = mask_and(collision::balls_overlap(s.lx[a], s.ly[a], s.lz[a], s.lx[b], s.ly[b], s.lz[b], A.radius + B.radius), alive);
     if (!simd::any(hb)) return false;
     place_spheres(a);
-    int na = 0;
-    for (int i = A.begin; i < A.end; ++i) {
-      const M h = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.lx[b], s.ly[b], s.lz[b], R.r[i] + B.radius), hb);
-      if (!simd::any(h)) continue;
-      s.index_a[na] = i;
-      s.mask_a[na++].m = h;
-    }
-    if (na == 0) return false;
     place_spheres(b);
-    int nb = 0;
-    for (int j = B.begin; j < B.end; ++j) {
-      const M h = mask_and(collision::balls_overlap(s.sx[j], s.sy[j], s.sz[j], s.lx[a], s.ly[a], s.lz[a], R.r[j] + A.radius), hb);
-      if (!simd::any(h)) continue;
-      s.index_b[nb] = j;
-      s.mask_b[nb++].m = h;
-    }
-    for (int u = 0; u < na; ++u) {
-      const int i = s.index_a[u];
-      for (int v = 0; v < nb; ++v) {
-        const M both = mask_and(s.mask_a[u].m, s.mask_b[v].m);
-        if (!simd::any(both)) continue;
-        const int j = s.index_b[v];
-        const M h = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.sx[j], s.sy[j], s.sz[j], R.r[i] + R.r[j]), both);
+    for (int i = A.begin; i < A.end; ++i) {
+      const M h1 = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.lx[b], s.ly[b], s.lz[b], R.r[i] + B.radius), hb);
+      if (!simd::any(h1)) continue;
+      for (int j = B.begin; j < B.end; ++j) {
+        const M h = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.sx[j], s.sy[j], s.sz[j], R.r[i] + R.r[j]), h1);
         if (simd::any(h) && kill(h)) return true;
       }
     }

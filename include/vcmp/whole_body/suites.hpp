@@ -1,0 +1,19 @@
+// Named whole-body benchmark tasks, for `vcmp bench --suite bimanual|humanoid`.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace vcmp::whole_body {
+
+struct SuiteTask {
+  std::string name;  // e.g. "bimanual_top_to_middle"
+  std::string file;  // problem file (absolute path under the example directory)
+};
+
+/// Tasks of suite "bimanual" (3 shelf tasks) or "humanoid" (Digit segments); throws Error otherwise.
+std::vector<SuiteTask> suite_tasks(const std::string& suite);
+/// Names accepted by suite_tasks.
+std::vector<std::string> suite_names();
+
+}  // namespace vcmp::whole_body

@@ -1,0 +1,23 @@
+#include "vcmp/whole_body/suites.hpp"
+
+#include "vcmp/io/problem.hpp"
+
+namespace vcmp::whole_body {
+
+std::vector<std::string> suite_names() { return {"bimanual", "humanoid"}; }
+
+std::vector<SuiteTask> suite_tasks(const std::string& suite) {
+  std::vector<std::string> names;
+  if (suite == "bimanual")
+    names = {"bimanual_top_to_middle", "bimanual_middle_to_bottom", "bimanual_bottom_to_top"};
+  else if (suite == "humanoid")
+    names = {"digit_standing_to_top", "digit_top_to_bottom", "digit_bottom_to_top"};
+  else
+    throw Error("unknown whole-body suite '" + suite + "' (expected bimanual or humanoid)");
+  const std::string dir = example_directory() + "/whole_body/";
+  std::vector<SuiteTask> out;
+  for (const auto& n : names) out.push_back({n, dir + n + ".json"});
+  return out;
+}
+
+}  // namespace vcmp::whole_body

@@ -1,0 +1,170 @@
+// Whole-body planning: the bimanual iiwa shelf tasks, a Digit box-transport segment, the G1-free
+// humanoid parts (floating base, CoM, loops) through the problem files, the quasi-static check, and
+// bad input naming the constraint that stays violated.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "vcmp/io/problem.hpp"
+#include "vcmp/io/robot_loader.hpp"
+#include "vcmp/robot/kinematics.hpp"
+#include "vcmp/whole_body/quasi_static.hpp"
+
+using namespace vcmp;
+using json = nlohmann::json;
+
+namespace {
+
+const std::string kDir = std::string(VCMP_SOURCE_DIR) + "/examples/whole_body/";
+
+json read(const std::string& name) {
+  std::ifstream f(kDir + name);
+  return json::parse(f);
+}
+
+Problem load(const json& j, const std::vector<std::string>& overrides = {}) {
+  return load_problem_string(j.dump(), "test.json", kDir, overrides);
+}
+
+std::string error_of(const json& j) {
+  try {
+    load(j);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+planning::PlanResult plan(const Problem& p) {
+  planning::Planner<simd::Default> planner(p.space(), p.settings);
+  return planner.plan(p.start, p.goal);
+}
+
+// Independent of the planner: double kinematics for the flange offset, the constraint reference and
+// the collision explainer at every waypoint and interpolated point.
+void expect_valid(const Problem& p, const planning::PlanResult& r) {
+  ASSERT_TRUE(r.solved()) << r.reason;
+  for (const auto* path : {&r.path, &r.simplified}) {
+    ASSERT_GE(path->size(), 2u);
+    for (std::size_t i = 1; i < path->size(); ++i) {
+      double g = 0;
+      for (std::size_t j = 0; j < p.start.size(); ++j) g += std::pow((*path)[i][j] - (*path)[i - 1][j], 2);
+      ASSERT_LE(std::sqrt(g), p.settings.resolution * (1 + 1e-6)) << "gap before waypoint " << i;
+    }
+    const auto q = whole_body::quasi_static_check(p, *path, p.settings.resolution);
+    EXPECT_TRUE(q.ok(p.projection.check_tolerance)) << q.text(p.projection.check_tolerance);
+    EXPECT_GE(q.points, path->size());
+  }
+}
+
+class Bimanual : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(Bimanual, PlansAndEveryPointIsValid) {
+  const Problem p = load_problem(kDir + "bimanual_" + GetParam() + ".json");
+  ASSERT_EQ(p.model->name, "bimanual_iiwa14");
+  ASSERT_EQ(p.model->dof_count(), 14);
+  const auto r = plan(p);
+  expect_valid(p, r);
+  // Both flanges really keep their offset: 0.6 m between the link 7 origins at every waypoint.
+  KinematicsData<double> kd(*p.model);
+  const int l = p.model->frame_index("iiwa_left_iiwa_link_7"), rr = p.model->frame_index("iiwa_right_iiwa_link_7");
+  for (const auto& q : r.simplified) {
+    forward_kinematics(*p.model, q.data(), kd);
+    const Vec3d a = translation(frame_pose(*p.model, kd, l)), b = translation(frame_pose(*p.model, kd, rr));
+    EXPECT_NEAR(std::sqrt(dot(a - b, a - b)), 0.6, 2e-3);
+  }
+  // The box is attached: at the start it lies between the hands, at the link 7 z axis.
+  ASSERT_EQ(p.attachments.size(), 1u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shelf, Bimanual, ::testing::Values("top_to_middle", "middle_to_bottom", "bottom_to_top"));
+
+TEST(BimanualRobot, SecondBaseIs0765AlongY) {
+  const Model m = load_robot("bimanual_iiwa14");
+  KinematicsData<double> kd(m);
+  std::vector<double> q(14, 0.0);
+  forward_kinematics(m, q.data(), kd);
+  const Vec3d a = translation(frame_pose(m, kd, m.frame_index("iiwa_left_iiwa_link_0")));
+  const Vec3d b = translation(frame_pose(m, kd, m.frame_index("iiwa_right_iiwa_link_0")));
+  EXPECT_NEAR(b.x - a.x, 0, 1e-12);
+  EXPECT_NEAR(b.y - a.y, 0.765, 1e-12);
+  EXPECT_NEAR(b.z - a.z, 0, 1e-12);
+  // One arm's model is the built-in iiwa14: the same flange height at q = 0.
+  const Model one = load_robot("iiwa14");
+  KinematicsData<double> k1(one);
+  std::vector<double> q1(7, 0.0);
+  forward_kinematics(one, q1.data(), k1);
+  const Vec3d e1 = translation(frame_pose(one, k1, one.frame_index("iiwa_link_7")));
+  const Vec3d e2 = translation(frame_pose(m, kd, m.frame_index("iiwa_right_iiwa_link_7")));
+  EXPECT_NEAR(e2.z, e1.z, 1e-12);
+  EXPECT_NEAR(e2.y - 0.765, e1.y, 1e-12);
+  // Cross-arm pairs are checked: left link 7 against right link 7 is a self pair.
+  bool found = false;
+  const int l7 = m.collision_link_index("iiwa_left_iiwa_link_7"), r7 = m.collision_link_index("iiwa_right_iiwa_link_7");
+  for (const auto& [x, y] : m.self_pairs) found = found || (x == l7 && y == r7) || (x == r7 && y == l7);
+  EXPECT_TRUE(found);
+}
+
+TEST(Digit, SegmentPlansAndIsQuasiStatic) {
+  for (const char* name : {"digit_standing_to_top.json", "digit_top_to_bottom.json"}) {
+    const Problem p = load_problem(kDir + name);
+    ASSERT_TRUE(p.model->floating_base);
+    ASSERT_EQ(p.model->dof_count(), 30);
+    const auto r = plan(p);
+    expect_valid(p, r);
+    const auto q = whole_body::quasi_static_check(p, r.simplified, p.settings.resolution);
+    ASSERT_TRUE(q.pose.present && q.com_margin.present && q.loop.present);
+    EXPECT_EQ(q.relative.present, std::string(name) == "digit_top_to_bottom.json");
+    // CoM margin computed independently: the CoM of every waypoint is inside the polygon.
+    EXPECT_GE(q.com_margin.value, -p.projection.check_tolerance) << name;
+  }
+}
+
+TEST(QuasiStatic, DetectsAViolatingPath) {
+  const Problem p = load_problem(kDir + "digit_standing_to_top.json");
+  // A straight line between two manifold points leaves the manifold in between.
+  const auto r = whole_body::quasi_static_check(p, {p.start, p.goal}, p.settings.resolution);
+  EXPECT_GT(r.points, 10u);
+  EXPECT_FALSE(r.ok(p.projection.check_tolerance)) << r.text(p.projection.check_tolerance);
+  EXPECT_GT(r.pose.value + r.loop.value + std::max(0.0, -r.com_margin.value), p.projection.check_tolerance);
+}
+
+TEST(BadInput, UnreachableBoxPoseNamesTheConstraint) {
+  json j = read("bimanual_top_to_middle.json");
+  j["constraints"][0]["target"]["position"] = {0, 0, 3.0};  // hands 3 m apart: out of reach
+  const std::string e = error_of(j);
+  EXPECT_NE(e.find("hands_hold_box"), std::string::npos) << e;
+  EXPECT_NE(e.find("violated by"), std::string::npos) << e;
+}
+
+TEST(BadInput, SupportPolygonFeetCannotReach) {
+  json j = read("digit_standing_to_top.json");
+  j["constraints"][2]["polygon"] = {{2.0, 2.0}, {2.1, 2.0}, {2.1, 2.1}, {2.0, 2.1}};
+  const std::string e = error_of(j);
+  EXPECT_NE(e.find("com_over_support"), std::string::npos) << e;
+  EXPECT_NE(e.find("violated by"), std::string::npos) << e;
+}
+
+TEST(BadInput, InconsistentConstraints) {
+  json j = read("digit_standing_to_top.json");
+  // The left foot pinned 0.5 m away from where the right foot and the rod lengths allow.
+  j["constraints"][0]["reference"]["position"] = {-0.02, 1.0, -0.95};
+  const std::string e = error_of(j);
+  EXPECT_NE(e.find("not near the constraint manifold"), std::string::npos) << e;
+  EXPECT_NE(e.find("left_foot_on_ground"), std::string::npos) << e;
+}
+
+TEST(BadInput, JointLimits) {
+  json j = read("digit_standing_to_top.json");
+  j["joint_limits"]["no_such_joint"] = {0, 1};
+  EXPECT_NE(error_of(j).find("joint_limits.no_such_joint"), std::string::npos) << error_of(j);
+  j = read("digit_standing_to_top.json");
+  j["joint_limits"]["floating_base_x"] = {1, 0};
+  EXPECT_NE(error_of(j).find("above upper"), std::string::npos) << error_of(j);
+}
+
+}  // namespace

@@ -15,7 +15,7 @@ function(vcmp_test area)
     VCMP_CLI="$<TARGET_FILE:vcmp_cli>")
   add_dependencies(${name} vcmp_cli)
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "VCMP_SHARED_DIR=${VCMP_SHARED_DIR}")
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "VCMP_SHARED_DIR=${VCMP_SHARED_DIR}" TIMEOUT 600)
 endfunction()
 
 # Each area's folder may hold a CMakeLists.txt that calls vcmp_test(<area> <extra libs>);

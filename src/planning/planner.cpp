@@ -455,7 +455,10 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     int added = -1;
     if (extend(ta, x.data(), false, added) != Extend::Trapped) {
       std::copy_n(ta.node(added), n, target.data());
-      for (;;) {
+      // Connect: extend tb toward the new node while every step gets closer to it (a projected
+      // step may land anywhere within twice the range, so progress is not guaranteed).
+      float last = std::numeric_limits<float>::infinity();
+      while (elapsed() <= limit_ns) {
         int got = -1;
         const Extend e = extend(tb, target.data(), true, got);
         if (e == Extend::Reached) {
@@ -465,6 +468,9 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
           break;
         }
         if (e == Extend::Trapped) break;
+        const float gap = dist(tb.node(got), target.data());
+        if (!(gap < last)) break;
+        last = gap;
       }
     }
     if (solved) break;

@@ -51,6 +51,7 @@ std::string shared_dir() {
 
 struct SuiteSpec {
   std::string name, format, problems, scene;
+  bool keep_orientation = false;  // use the file's orientation bounds as they are
 };
 
 SuiteSpec suite_spec(const BenchOptions& o) {
@@ -59,7 +60,12 @@ SuiteSpec suite_spec(const BenchOptions& o) {
     const std::string b = shared_dir() + "/benchmarks/mcvamp/";
     if (o.suite == "plane") return {"plane", "mcvamp-plane", b + "plane_problems_sample.json", ""};
     if (o.suite == "maze") return {"maze", "mcvamp-maze", b + "maze_pen_problems.json", b + "maze_scene.json"};
-    throw Error("--suite '" + o.suite + "' is unknown (available: plane, maze)");
+    // Generated suites (`vcmp generate`), shipped in examples/benchmarks/; their bounds already say
+    // whether the orientation is held.
+    for (const char* g : {"lp", "lpo", "pp", "ppo"})
+      if (o.suite == g)
+        return {g, g[0] == 'l' ? "mcvamp-line" : "mcvamp-plane", example_directory() + "/benchmarks/" + g + ".json", "", true};
+    throw Error("--suite '" + o.suite + "' is unknown (available: plane, maze, lp, lpo, pp, ppo)");
   }
   if (o.problems.empty()) throw Error("give --suite NAME or --problems FILE --format FORMAT");
   if (o.format != "mcvamp-plane" && o.format != "mcvamp-line" && o.format != "mcvamp-maze")
@@ -87,7 +93,7 @@ json problem_doc(const SuiteSpec& s, const BenchOptions& o, std::size_t index) {
   if (s.format == "mcvamp-maze")
     imp["scene"] = fs::absolute(s.scene).string();
   else
-    imp["keep_orientation"] = o.keep_orientation;
+    imp["keep_orientation"] = o.keep_orientation || s.keep_orientation;
   json doc{{"import", imp}};
   if (!o.robot.empty()) {
     if (o.srdf.empty())
@@ -267,7 +273,7 @@ const Register bench{
     {"bench", "Benchmark suites against OMPL: results.jsonl, summary.json, report.md, cdf.png/svg",
      [](CLI::App& app) -> std::function<int()> {
        auto o = std::make_shared<BenchOptions>();
-       app.add_option("--suite", o->suite, "Suite: plane, maze");
+       app.add_option("--suite", o->suite, "Suite: plane, maze, lp, lpo, pp, ppo");
        app.add_option("--problems", o->problems, "Problem file (instead of --suite)");
        app.add_option("--format", o->format, "mcvamp-plane, mcvamp-line or mcvamp-maze (with --problems)");
        app.add_option("--scene", o->scene, "Maze scene (mcvamp-maze)");

@@ -20,7 +20,7 @@ endfunction()
 
 # Each area's folder may hold a CMakeLists.txt that calls vcmp_test(<area> <extra libs>);
 # otherwise the area is built with the library alone.
-foreach(area robot collision constraint planning io whole_body)
+foreach(area robot collision constraint planning io whole_body bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   else()

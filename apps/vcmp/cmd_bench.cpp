@@ -118,6 +118,7 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
     auto s = p.settings;
     s.seed = o.seed + index;
     s.time_limit = o.timeout;
+    s.max_iterations = 1'000'000'000;  // the timeout is the only limit, as for OMPL
     s.two_stage = planner == "vcmp";
     planning::Planner<simd::Default> pl(p.space<>(), s);
     res = pl.plan(p.start, p.goal);

@@ -11,30 +11,6 @@
 
 namespace vcmp {
 
-/// Poses of the listed bodies only (topological order, every ancestor listed before its child).
-template <class V>
-void forward_kinematics_bodies(const Model& m, const V* q, KinematicsData<V>& d, std::span<const int> bodies) {
-  for (const int b : bodies) {
-    const Body& body = m.bodies[b];
-    Transform<V> t = body.parent < 0 ? lift<V>(body.origin) : compose(d.body_pose[body.parent], lift<V>(body.origin));
-    if (body.type != JointType::Root) {
-      V value = q[body.dof];
-      if (body.multiplier != 1.0 || body.offset != 0.0) value = simd::fma(lift<V>(body.multiplier), value, lift<V>(body.offset));
-      if (body.type == JointType::Revolute) {
-        const auto [s, c] = simd::sincos(value);
-        for (int i = 0; i < 3; ++i) {
-          const V x = t.r[3 * i], y = t.r[3 * i + 1];
-          t.r[3 * i] = simd::fma(x, c, y * s);
-          t.r[3 * i + 1] = simd::fnma(x, s, y * c);
-        }
-      } else {
-        for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(t.r[3 * i + 2], value, t.p[i]);
-      }
-    }
-    d.body_pose[b] = t;
-  }
-}
-
 /// Per-thread memory for evaluating the constraints of one set.
 template <class V>
 struct EvalScratch {

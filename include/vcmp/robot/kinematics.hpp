@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <type_traits>
 #include <vector>
 
@@ -88,50 +89,59 @@ inline Transform<V> compose_scalars(const Transform<V>& a, const simd::Scalar<V>
   return o;
 }
 
+/// World pose of body b from its parent's (already computed) pose.
+template <class V>
+inline void update_body_pose(const Model& m, const V* q, KinematicsData<V>& d, int b) {
+  const Body& body = m.bodies[b];
+  const simd::Scalar<V>* o = &d.origin[12 * b];
+  Transform<V> t;
+  if (body.parent < 0 || (body.parent == 0 && d.identity_root)) {  // parent at the world origin
+    for (int i = 0; i < 9; ++i) t.r[i] = V(o[i]);
+    for (int i = 0; i < 3; ++i) t.p[i] = V(o[9 + i]);
+  } else {
+    const Transform<V>& a = d.body_pose[body.parent];
+    const std::int8_t* src = &d.column_source[3 * b];
+    for (int j = 0; j < 3; ++j) {
+      if (src[j] >= 0) {  // column j of the product is +-column src of a
+        const V sign(o[3 * src[j] + j]);
+        for (int i = 0; i < 3; ++i) t.r[3 * i + j] = a.r[3 * i + src[j]] * sign;
+      } else {
+        for (int i = 0; i < 3; ++i)
+          t.r[3 * i + j] = simd::fma(a.r[3 * i], V(o[j]), simd::fma(a.r[3 * i + 1], V(o[3 + j]), a.r[3 * i + 2] * V(o[6 + j])));
+      }
+    }
+    t.p = a.p;
+    for (int k = 0; k < 3; ++k)
+      if (d.p_mask[b] >> k & 1u)
+        for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(a.r[3 * i + k], V(o[9 + k]), t.p[i]);
+  }
+  if (body.type != JointType::Root) {
+    V value = q[body.dof];
+    if (body.multiplier != 1.0 || body.offset != 0.0) value = simd::fma(lift<V>(body.multiplier), value, lift<V>(body.offset));
+    if (body.type == JointType::Revolute) {
+      const auto [s, c] = simd::sincos(value);
+      for (int i = 0; i < 3; ++i) {
+        const V x = t.r[3 * i], y = t.r[3 * i + 1];
+        t.r[3 * i] = simd::fma(x, c, y * s);
+        t.r[3 * i + 1] = simd::fnma(x, s, y * c);
+      }
+    } else {
+      for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(t.r[3 * i + 2], value, t.p[i]);
+    }
+  }
+  d.body_pose[b] = t;
+}
+
 /// World poses of all bodies.
 template <class V>
 void forward_kinematics(const Model& m, const V* q, KinematicsData<V>& d) {
-  const int n = m.body_count();
-  for (int b = 0; b < n; ++b) {
-    const Body& body = m.bodies[b];
-    const simd::Scalar<V>* o = &d.origin[12 * b];
-    Transform<V> t;
-    if (body.parent < 0 || (body.parent == 0 && d.identity_root)) {  // parent at the world origin
-      for (int i = 0; i < 9; ++i) t.r[i] = V(o[i]);
-      for (int i = 0; i < 3; ++i) t.p[i] = V(o[9 + i]);
-    } else {
-      const Transform<V>& a = d.body_pose[body.parent];
-      const std::int8_t* src = &d.column_source[3 * b];
-      for (int j = 0; j < 3; ++j) {
-        if (src[j] >= 0) {  // column j of the product is +-column src of a
-          const V sign(o[3 * src[j] + j]);
-          for (int i = 0; i < 3; ++i) t.r[3 * i + j] = a.r[3 * i + src[j]] * sign;
-        } else {
-          for (int i = 0; i < 3; ++i)
-            t.r[3 * i + j] = simd::fma(a.r[3 * i], V(o[j]), simd::fma(a.r[3 * i + 1], V(o[3 + j]), a.r[3 * i + 2] * V(o[6 + j])));
-        }
-      }
-      t.p = a.p;
-      for (int k = 0; k < 3; ++k)
-        if (d.p_mask[b] >> k & 1u)
-          for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(a.r[3 * i + k], V(o[9 + k]), t.p[i]);
-    }
-    if (body.type != JointType::Root) {
-      V value = q[body.dof];
-      if (body.multiplier != 1.0 || body.offset != 0.0) value = simd::fma(lift<V>(body.multiplier), value, lift<V>(body.offset));
-      if (body.type == JointType::Revolute) {
-        const auto [s, c] = simd::sincos(value);
-        for (int i = 0; i < 3; ++i) {
-          const V x = t.r[3 * i], y = t.r[3 * i + 1];
-          t.r[3 * i] = simd::fma(x, c, y * s);
-          t.r[3 * i + 1] = simd::fnma(x, s, y * c);
-        }
-      } else {
-        for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(t.r[3 * i + 2], value, t.p[i]);
-      }
-    }
-    d.body_pose[b] = t;
-  }
+  for (int b = 0; b < m.body_count(); ++b) update_body_pose(m, q, d, b);
+}
+
+/// World poses of the listed bodies only (topological order, every needed ancestor listed).
+template <class V>
+void forward_kinematics_bodies(const Model& m, const V* q, KinematicsData<V>& d, std::span<const int> bodies) {
+  for (const int b : bodies) update_body_pose(m, q, d, b);
 }
 
 /// World centres of all collision spheres (after forward_kinematics).

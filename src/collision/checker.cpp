@@ -258,36 +258,6 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
     }
   }
 
-  for (const Body& b : m.bodies) {
-    collision::FkBody f;
-    f.parent = b.parent;
-    f.dof = b.dof;
-    f.type = b.type;
-    f.multiplier = static_cast<float>(b.multiplier);
-    f.offset = static_cast<float>(b.offset);
-    // Entries within 1e-12 of 0 or +-1 are snapped (URDF rpy of +-pi/2 gives 6e-17 for 0).
-    auto snap = [](double v) { return std::abs(v) < 1e-12 ? 0.0 : std::abs(v - 1) < 1e-12 ? 1.0 : std::abs(v + 1) < 1e-12 ? -1.0 : v; };
-    f.permutation = true;
-    for (int j = 0; j < 3; ++j) {
-      int nonzero = 0;
-      for (int i = 0; i < 3; ++i) {
-        const double v = snap(b.origin.r[3 * i + j]);
-        f.r[3 * i + j] = static_cast<float>(v);
-        if (v != 0) {
-          ++nonzero;
-          f.perm[j] = i;
-          f.negate[j] = v < 0;
-          if (std::abs(v) != 1) f.permutation = false;
-        }
-      }
-      if (nonzero != 1) f.permutation = false;
-    }
-    for (int i = 0; i < 3; ++i) {
-      f.p[i] = static_cast<float>(snap(b.origin.p[i]) == 0 ? 0.0 : b.origin.p[i]);
-      f.p_zero[i] = f.p[i] == 0;
-    }
-    R.bodies.push_back(f);
-  }
   for (const PackedLink& l : R.links) R.max_link_spheres = std::max(R.max_link_spheres, l.end - l.begin);
 
   const float inf = std::numeric_limits<float>::infinity();
@@ -298,52 +268,6 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
     if (d.bounded) R.bounded.push_back(j);
   }
   return out;
-}
-
-// Forward kinematics on the packed bodies: origins that are signed permutations (the usual URDF
-// rpy multiples of pi/2) cost no arithmetic, and zero offsets are skipped.
-template <class V>
-void body_poses(const PackedRobot& R, const V* q, std::vector<Transform<V>>& pose) {
-  const int n = static_cast<int>(R.bodies.size());
-  for (int b = 0; b < n; ++b) {
-    const collision::FkBody& B = R.bodies[b];
-    Transform<V> t;
-    if (B.parent < 0) {
-      for (int i = 0; i < 9; ++i) t.r[i] = V(B.r[i]);
-      for (int i = 0; i < 3; ++i) t.p[i] = V(B.p[i]);
-    } else {
-      const Transform<V>& P = pose[B.parent];
-      if (B.permutation) {
-        for (int j = 0; j < 3; ++j)
-          for (int i = 0; i < 3; ++i) t.r[3 * i + j] = B.negate[j] ? -P.r[3 * i + B.perm[j]] : P.r[3 * i + B.perm[j]];
-      } else {
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j)
-            t.r[3 * i + j] = simd::fma(P.r[3 * i], V(B.r[j]), simd::fma(P.r[3 * i + 1], V(B.r[3 + j]), P.r[3 * i + 2] * V(B.r[6 + j])));
-      }
-      for (int i = 0; i < 3; ++i) {
-        V acc = P.p[i];
-        for (int k = 0; k < 3; ++k)
-          if (!B.p_zero[k]) acc = simd::fma(P.r[3 * i + k], V(B.p[k]), acc);
-        t.p[i] = acc;
-      }
-    }
-    if (B.type != JointType::Root) {
-      V value = q[B.dof];
-      if (B.multiplier != 1.0f || B.offset != 0.0f) value = simd::fma(V(B.multiplier), value, V(B.offset));
-      if (B.type == JointType::Revolute) {
-        const auto [sn, cs] = simd::sincos(value);
-        for (int i = 0; i < 3; ++i) {
-          const V x = t.r[3 * i], y = t.r[3 * i + 1];
-          t.r[3 * i] = simd::fma(x, cs, y * sn);
-          t.r[3 * i + 1] = simd::fnma(x, sn, y * cs);
-        }
-      } else {
-        for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(t.r[3 * i + 2], value, t.p[i]);
-      }
-    }
-    pose[b] = t;
-  }
 }
 
 template <class V>
@@ -428,7 +352,7 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
   for (int j : R.bounded) alive = mask_and(alive, mask_and(q[j] >= V(R.lower[j]), q[j] <= V(R.upper[j])));
   if (stop_at_first ? !simd::all(alive) : !simd::any(alive)) return alive;
 
-  body_poses(R, q, s.kin.body_pose);
+  forward_kinematics(*model_, q, s.kin);
   const int nl = static_cast<int>(R.links.size());
   for (int l = 0; l < nl; ++l) {
     const PackedLink& L = R.links[l];

@@ -67,18 +67,7 @@ struct PackedLink {
   bool attachment = false;
   int source = 0;  // Model::collision_links index or attachment index
 };
-struct FkBody {  // one body of the kinematic tree with its constant origin, for the checker's FK
-  int parent = -1, dof = -1;
-  JointType type = JointType::Root;
-  float multiplier = 1, offset = 0;
-  float r[9], p[3];          // origin (parent body -> this body at q = 0)
-  bool permutation = false;  // r is a signed permutation: column j = sign[j] * e_perm[j]
-  int perm[3] = {0, 1, 2};
-  bool negate[3] = {false, false, false};
-  bool p_zero[3] = {false, false, false};
-};
 struct PackedRobot {
-  std::vector<FkBody> bodies;
   int max_link_spheres = 0;
   std::vector<PackedLink> links;  // robot collision links, then attachments
   std::vector<float> x, y, z, r;  // sphere centres in the body frame, radii

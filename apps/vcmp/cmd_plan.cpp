@@ -6,6 +6,8 @@
 
 #include "command.hpp"
 #include "vcmp/io/problem.hpp"
+#include "vcmp/whole_body/quasi_static.hpp"
+#include "vcmp/whole_body/suites.hpp"
 
 namespace vcmp::cli {
 namespace {
@@ -86,7 +88,9 @@ const Register plan{
      }}};
 
 const Register check{
-    {"validate", "Re-check a result's paths (waypoints, interpolated points, constraints, collisions, joint limits); exit 1 on a violation",
+    {"validate",
+     "Re-check a result's paths (waypoints, interpolated points, constraints, collisions, joint limits; whole-body problems: the "
+     "quasi-static check, worst feet / CoM margin / loop / hand / collision values); exit 1 on a violation",
      [](CLI::App& app) -> std::function<int()> {
        auto file = std::make_shared<std::string>();
        auto result = std::make_shared<std::string>();
@@ -112,7 +116,11 @@ const Register check{
            std::printf("invalid: the result is unsolved\n");
            return 1;
          }
+         // Whole-body problems: also the quasi-static check (feet, CoM margin, loops, hands, collisions).
+         const bool whole_body = whole_body::is_whole_body(p);
+         const double tol = p.projection.check_tolerance;
          int checked = 0;
+         bool ok = true;
          for (const char* key : {"path", "simplified"}) {
            if (!r.contains(key)) continue;
            const auto path = read_result_path(*result, key);
@@ -120,29 +128,86 @@ const Register check{
              if (static_cast<int>(path[i].size()) != p.model->dof_count())
                throw Error(*result + ": field '" + key + "[" + std::to_string(i) + "]' has " + std::to_string(path[i].size()) +
                            " values, expected " + std::to_string(p.model->dof_count()));
+           ++checked;
            if (auto v = validate(p, path, p.settings.resolution, key); !v.empty()) {
              std::printf("invalid: %s\n", v.c_str());
-             return 1;
+             ok = false;
+           } else {
+             std::printf("%s: %zu waypoints valid (worst residual %.3g, resolution %g)\n", key, path.size(), worst_residual(p, path),
+                         p.settings.resolution);
            }
-           std::printf("%s: %zu waypoints valid (worst residual %.3g, resolution %g)\n", key, path.size(), worst_residual(p, path),
-                       p.settings.resolution);
-           ++checked;
+           if (whole_body) {
+             const auto q = whole_body::quasi_static_check(p, path, p.settings.resolution);
+             std::printf("%s: %s", key, q.text(tol).c_str());
+             if (!q.ok(tol)) {
+               std::printf("invalid: %s: quasi-static check violated\n", key);
+               ok = false;
+             }
+           }
          }
          if (!checked) throw Error(*result + ": has neither 'path' nor 'simplified'");
-         std::printf("valid\n");
-         return 0;
+         std::printf(ok ? "valid\n" : "invalid\n");
+         return ok ? 0 : 1;
        };
      }}};
 
-const Register demo{{"demo", "Plan the shipped example: the Panda's hand held level on a plane through a cluttered scene",
+/// Plans every task of a whole-body suite in order; one line per segment with the figures.
+int whole_body_demo(const std::string& suite, long long seed) {
+  const auto tasks = whole_body::suite_tasks(suite);
+  std::printf("%s box-transport sequence: %zu segments, seed %lld, %d lanes; worst values over both paths of each segment\n", suite.c_str(),
+              tasks.size(), seed, simd::width<simd::Default>);
+  std::printf("%-26s %6s %10s %7s %6s %10s %11s %10s %10s %10s\n", "segment", "solved", "time [ms]", "cost", "valid", "feet pose",
+              "CoM margin", "loop [m]", "hands", "overlap");
+  auto cell = [](const whole_body::Worst& w) {
+    char b[32];
+    if (w.present)
+      std::snprintf(b, sizeof b, "%.2e", w.value);
+    else
+      std::snprintf(b, sizeof b, "-");
+    return std::string(b);
+  };
+  bool all = true;
+  double total_ms = 0;
+  for (const auto& t : tasks) {
+    const Problem p = load_problem(t.file, {"seed=" + std::to_string(seed)});
+    planning::Planner<simd::Default> planner(p.space(), p.settings);
+    const PlanResult r = planner.plan(p.start, p.goal);
+    total_ms += r.planning_time_ns * 1e-6;
+    bool valid = r.solved();
+    whole_body::QuasiStaticReport q;
+    if (r.solved()) {
+      for (const auto* path : {&r.path, &r.simplified}) {
+        valid = valid && validate(p, *path, p.settings.resolution, "path").empty();
+        const auto one = whole_body::quasi_static_check(p, *path, p.settings.resolution);
+        q = path == &r.path ? one : whole_body::worst_of(q, one);
+      }
+      valid = valid && q.ok(p.projection.check_tolerance);
+    }
+    all = all && valid;
+    std::printf("%-26s %6s %10.2f %7.3f %6s %10s %11s %10s %10s %10.2e\n", t.name.c_str(), r.solved() ? "yes" : "no",
+                r.planning_time_ns * 1e-6, r.solved() ? r.simplified_cost : 0.0, valid ? "yes" : "NO", cell(q.pose).c_str(),
+                cell(q.com_margin).c_str(), cell(q.loop).c_str(), cell(q.relative).c_str(), q.collision.value);
+  }
+  std::printf("total planning time %.2f ms; %s\n", total_ms,
+              all ? "every segment solved, valid and quasi-static (CoM margin: signed distance to the polygon edge, > 0 inside, within "
+                    "the tolerance on the edge)"
+                  : "SOME SEGMENT FAILED");
+  return all ? 0 : 1;
+}
+
+const Register demo{{"demo",
+                     "Plan a shipped example: the Panda's hand held level on a plane (default), or the whole-body box transport "
+                     "(--robot humanoid: Digit, --robot bimanual: two iiwa 14)",
                      [](CLI::App& app) -> std::function<int()> {
                        auto robot = std::make_shared<std::string>("panda");
                        auto seed = std::make_shared<long long>(1);
-                       app.add_option("--robot", *robot, "Robot of the demo (panda)")->capture_default_str();
+                       app.add_option("--robot", *robot, "Robot of the demo (panda, humanoid, bimanual)")->capture_default_str();
                        app.add_option("--seed", *seed, "Random seed")->capture_default_str();
                        return [=] {
-                         if (*robot != "panda") throw Error("--robot: no demo for robot '" + *robot + "' (available: panda)");
                          if (*seed < 0) throw Error("--seed must be >= 0");
+                         if (*robot == "humanoid" || *robot == "bimanual") return whole_body_demo(*robot, *seed);
+                         if (*robot != "panda")
+                           throw Error("--robot: no demo for robot '" + *robot + "' (available: panda, humanoid, bimanual)");
                          const std::string file = example_directory() + "/panda_plane_demo.json";
                          const Problem p = load_problem(file, {"seed=" + std::to_string(*seed)});
                          std::printf("problem: %s\n", file.c_str());

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes the Digit box-transport problems (and the G1 problem, see make_g1 below) from the task data in
+"""Writes the Digit box-transport problems from the task data in
 ../shared/benchmarks/mcvamp/whole_body_tasks.json and embedded_scenes.json (facts only; the robot
 files stay in ../shared and are named through ${VCMP_SHARED_DIR}).
 
@@ -35,19 +35,30 @@ def pose(wxyz_xyz):
 
 # Our own seeds (see docs/whole_body.md): rack_2 projected with the box hold puts the right elbow 3.3 cm
 # into the middle board, so "bottom" is rack_2 with base z and arm joints changed (found by a random
-# search for a seed whose projection is collision-free); "middle" is not in the task data.
+# search for a seed whose projection is collision-free). "middle" (hands between the middle and top
+# boards) is not in the task data: it is the joint-space blend MIDDLE_BLEND of box_top_shelf_pickup and
+# our bottom (plus MIDDLE_CHANGE, empty: find_middle_seed.py checks that the blend's projection is valid and
+# both segments plan, and searches for a change if not). The problem loader projects it.
 OWN_SEEDS = {
     "bottom": ("rack_2", {2: -0.0197, 14: 0.1739, 15: 0.008, 16: -0.0917, 17: -0.1311, 26: 0.0038, 27: -0.1227,
                           28: -0.1724, 29: 0.0239}),
 }
+MIDDLE_BLEND = 0.5  # 0: box_top_shelf_pickup, 1: bottom
+MIDDLE_CHANGE = {}
 
 
-def digit():
+def digit(out=here):
     d = tasks["digit"]
     names = d["configuration_layout"]["names"]
     joint_order = names[7:]
 
     def config(name):
+        if name == "middle":
+            a, b = config("box_top_shelf_pickup"), config("bottom")
+            q = [x + MIDDLE_BLEND * (y - x) for x, y in zip(a, b)]
+            for i, dv in MIDDLE_CHANGE.items():
+                q[i] += dv
+            return q
         if name in OWN_SEEDS:
             base, change = OWN_SEEDS[name]
             q = config(base)
@@ -82,7 +93,9 @@ def digit():
               "floating_base_roll": [-0.5, 0.5], "floating_base_pitch": [-0.5, 0.5], "floating_base_yaw": [-0.5, 0.5]}
     legs = [("standing", "box_top_shelf_pickup", False, "standing_to_top"),
             ("box_top_shelf_pickup", "bottom", True, "top_to_bottom"),
-            ("bottom", "box_top_shelf_pickup", True, "bottom_to_top")]
+            ("bottom", "box_top_shelf_pickup", True, "bottom_to_top"),
+            ("bottom", "middle", True, "bottom_to_middle"),
+            ("middle", "box_top_shelf_pickup", True, "middle_to_top")]
     for a, b, carry, label in legs:
         p = {
             "description": f"Digit ({label.replace('_', ' ')}): both feet fixed on the ground, CoM over the support "
@@ -100,7 +113,8 @@ def digit():
         }
         if carry:
             p["attachments"] = [box]
-        (here / f"digit_{label}.json").write_text(json.dumps(p, indent=1) + "\n")
+        (Path(out) / f"digit_{label}.json").write_text(json.dumps(p, indent=1) + "\n")
 
 
-digit()
+if __name__ == "__main__":
+    digit()

@@ -62,6 +62,31 @@ std::string QuasiStaticReport::text(double tol) const {
   return o.str();
 }
 
+QuasiStaticReport worst_of(const QuasiStaticReport& a, const QuasiStaticReport& b) {
+  QuasiStaticReport r = a;
+  r.points = a.points + b.points;
+  auto take = [](Worst& w, const Worst& o, bool larger_is_worse) {
+    if (o.present && (!w.present || (larger_is_worse ? o.value > w.value : o.value < w.value))) w = o;
+  };
+  take(r.pose, b.pose, true);
+  take(r.com_margin, b.com_margin, false);
+  take(r.loop, b.loop, true);
+  take(r.relative, b.relative, true);
+  take(r.collision, b.collision, true);
+  return r;
+}
+
+bool is_whole_body(const Problem& p) {
+  if (p.model->floating_base) return true;
+  if (!p.constraints) return false;
+  for (std::size_t c = 0; c < p.constraints->size(); ++c) {
+    const Constraint& k = (*p.constraints)[c];
+    if (k.type == ConstraintType::ComPolygon || k.type == ConstraintType::Distance || (k.type == ConstraintType::Pose && k.base_frame >= 0))
+      return true;
+  }
+  return false;
+}
+
 QuasiStaticReport quasi_static_check(const Problem& p, const std::vector<std::vector<double>>& path, double resolution) {
   if (!(resolution > 0)) throw Error("quasi-static check: resolution must be positive");
   QuasiStaticReport r;

@@ -11,7 +11,7 @@ std::vector<SuiteTask> suite_tasks(const std::string& suite) {
   if (suite == "bimanual")
     names = {"bimanual_top_to_middle", "bimanual_middle_to_bottom", "bimanual_bottom_to_top"};
   else if (suite == "humanoid")
-    names = {"digit_standing_to_top", "digit_top_to_bottom", "digit_bottom_to_top"};
+    names = {"digit_standing_to_top", "digit_top_to_bottom", "digit_bottom_to_middle", "digit_middle_to_top"};
   else
     throw Error("unknown whole-body suite '" + suite + "' (expected bimanual or humanoid)");
   const std::string dir = example_directory() + "/whole_body/";

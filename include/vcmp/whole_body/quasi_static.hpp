@@ -33,4 +33,11 @@ struct QuasiStaticReport {
 /// residuals use the constraint library's double-precision reference (`violations`).
 QuasiStaticReport quasi_static_check(const Problem& p, const std::vector<std::vector<double>>& path, double resolution);
 
+/// The worse of two reports, value by value (e.g. a result's raw and simplified paths); points add up.
+QuasiStaticReport worst_of(const QuasiStaticReport& a, const QuasiStaticReport& b);
+
+/// A whole-body problem: a floating base, or a CoM, closed-loop or relative-pose constraint
+/// (`vcmp validate` runs the quasi-static check on these).
+bool is_whole_body(const Problem& p);
+
 }  // namespace vcmp::whole_body

@@ -11,7 +11,8 @@ struct SuiteTask {
   std::string file;  // problem file (absolute path under the example directory)
 };
 
-/// Tasks of suite "bimanual" (3 shelf tasks) or "humanoid" (Digit segments); throws Error otherwise.
+/// Tasks of suite "bimanual" (3 shelf tasks) or "humanoid" (the Digit box-transport sequence standing -> top ->
+/// bottom -> middle -> top, 4 segments); throws Error otherwise.
 std::vector<SuiteTask> suite_tasks(const std::string& suite);
 /// Names accepted by suite_tasks.
 std::vector<std::string> suite_names();

@@ -9,6 +9,7 @@
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
 
@@ -99,6 +100,8 @@ std::vector<double> values(const ob::State* s, int n, bool constrained) {
 }
 
 }  // namespace
+
+void seed_ompl(std::uint64_t seed) { ompl::RNG::setSeed(static_cast<std::uint_fast32_t>(seed)); }
 
 planning::PlanResult plan_ompl(const CollisionModel& collision, const ConstraintSet& constraints, const std::vector<double>& start,
                                const std::vector<double>& goal, const OmplSettings& settings) {

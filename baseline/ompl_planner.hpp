@@ -24,6 +24,9 @@ struct OmplSettings {
   double resolution = 0.05;       // unconstrained: longest valid segment fraction is set from this
 };
 
+/// Seeds OMPL's random generators (call once, before the first plan_ompl).
+void seed_ompl(std::uint64_t seed);
+
 /// Plans with OMPL; the result's path is OMPL's path interpolated by its state space (dense on the
 /// manifold at `delta`), not yet re-validated: the caller checks it independently.
 planning::PlanResult plan_ompl(const CollisionModel& collision, const ConstraintSet& constraints, const std::vector<double>& start,

@@ -3,6 +3,8 @@
 
 Each record of results.jsonl has at least: suite, planner, index, obstacles, solved, valid, planning_time_ns,
 iterations, path_cost, simplified_cost. A run counts as a success only when it is solved and its path is valid.
+Records of whole-body suites also have a task (the group is "suite/task", the index is the seed number); the
+speed-ups compare runs with the same group and index that both planners solved.
 """
 import argparse
 import json
@@ -20,12 +22,20 @@ def percentile(sorted_values, p):
     return sorted_values[lo] + (sorted_values[hi] - sorted_values[lo]) * (k - lo)
 
 
+def std(values):
+    if len(values) < 2:
+        return None
+    m = sum(values) / len(values)
+    return math.sqrt(sum((v - m) ** 2 for v in values) / (len(values) - 1))
+
+
 def stats(times_ms):
     t = sorted(times_ms)
     if not t:
-        return {"mean_ms": None, "q1_ms": None, "median_ms": None, "q3_ms": None, "p95_ms": None}
+        return {"mean_ms": None, "std_ms": None, "q1_ms": None, "median_ms": None, "q3_ms": None, "p95_ms": None}
     return {
         "mean_ms": sum(t) / len(t),
+        "std_ms": std(t),
         "q1_ms": percentile(t, 0.25),
         "median_ms": percentile(t, 0.5),
         "q3_ms": percentile(t, 0.75),
@@ -51,10 +61,15 @@ def ok(r):
     return bool(r.get("solved")) and bool(r.get("valid"))
 
 
+def group_of(r):
+    g = r.get("suite", "problems")
+    return f"{g}/{r['task']}" if r.get("task") else g
+
+
 def summarize(records, reference):
     groups = defaultdict(list)
     for r in records:
-        groups[(r.get("suite", "problems"), r["planner"])].append(r)
+        groups[(group_of(r), r["planner"])].append(r)
     suites = sorted({s for s, _ in groups})
     planners = sorted({p for _, p in groups}, key=lambda p: (p != reference, p))
     out = {"reference": reference, "suites": {}}
@@ -73,6 +88,7 @@ def summarize(records, reference):
                 row.update(stats([r["planning_time_ns"] / 1e6 for r in good]))
                 costs = [r.get("simplified_cost") for r in good if r.get("simplified_cost") is not None]
                 row["mean_simplified_cost"] = sum(costs) / len(costs) if costs else None
+                row["std_simplified_cost"] = std(costs)
                 if planner != reference and (suite, reference) in groups and b is None:
                     ref = {r["index"]: r for r in groups[(suite, reference)] if ok(r)}
                     both = [(r, ref[r["index"]]) for r in good if r["index"] in ref]
@@ -99,20 +115,23 @@ def report_md(summary, meta):
     lines = ["# Benchmark report", ""]
     for k, v in meta.items():
         lines.append(f"- {k}: {v}")
-    lines.append("")
+    lines += ["", "Times are planning times of successful runs (solved and re-validated); cost is the simplified path's "
+              "joint-space length; std is the sample standard deviation. Speed-ups: the other planner's time divided by "
+              f"{summary['reference']}'s, on the runs both solved.", ""]
     ref = summary["reference"]
     for suite, rows in summary["suites"].items():
         lines += [f"## {suite}", "",
-                  "| planner | bin | success | mean ms | Q1 ms | median ms | Q3 ms | p95 ms | "
+                  "| planner | bin | success | mean ms | std ms | Q1 ms | median ms | Q3 ms | p95 ms | cost (mean ± std) | "
                   f"speed-up of {ref} (median / mean, both solved) |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             sp = "—"
             if "both_solved" in r:
                 sp = f"{fmt(r['speedup_of_reference_median'])}x / {fmt(r['speedup_of_reference_mean'])}x (n={r['both_solved']})"
+            cost = "—" if r["mean_simplified_cost"] is None else f"{r['mean_simplified_cost']:.3g} ± {fmt(r['std_simplified_cost'])}"
             lines.append(f"| {r['planner']} | {r['bin']} | {r['succeeded']}/{r['attempted']} ({100 * r['success_rate']:.0f}%) | "
-                         f"{fmt(r['mean_ms'])} | {fmt(r['q1_ms'])} | {fmt(r['median_ms'])} | {fmt(r['q3_ms'])} | "
-                         f"{fmt(r['p95_ms'])} | {sp} |")
+                         f"{fmt(r['mean_ms'])} | {fmt(r['std_ms'])} | {fmt(r['q1_ms'])} | {fmt(r['median_ms'])} | "
+                         f"{fmt(r['q3_ms'])} | {fmt(r['p95_ms'])} | {cost} | {sp} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -122,10 +141,10 @@ def plot(records, out_dir):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    suites = sorted({r.get("suite", "problems") for r in records})
+    suites = sorted({group_of(r) for r in records})
     fig, axes = plt.subplots(1, len(suites), figsize=(5.5 * len(suites), 4.2), squeeze=False)
     for ax, suite in zip(axes[0], suites):
-        rs = [r for r in records if r.get("suite", "problems") == suite]
+        rs = [r for r in records if group_of(r) == suite]
         planners = sorted({r["planner"] for r in rs})
         bins = sorted({r.get("obstacles", 0) for r in rs})
         binned = len(bins) > 1 and len(bins) <= 4

@@ -1,21 +1,26 @@
 // `vcmp bench`: runs a benchmark suite or problem file with vcmp and the OMPL baselines, re-validates
-// every path with the independent checker, and writes results.jsonl, summary.json, report.md and
-// CDF plots (tools/bench_report.py).
+// every path with the independent checker (whole-body suites: also the quasi-static check), and writes
+// results.jsonl, meta.json, summary.json, report.md and CDF plots (tools/bench_report.py).
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <thread>
 
 #include "command.hpp"
 #include "vcmp/io/problem.hpp"
+#include "vcmp/whole_body/quasi_static.hpp"
+#include "vcmp/whole_body/suites.hpp"
 #if defined(VCMP_HAVE_OMPL)
 #include "ompl_planner.hpp"
 #endif
@@ -36,12 +41,13 @@ namespace fs = std::filesystem;
 struct BenchOptions {
   std::string suite, problems, format, scene, robot, srdf, out;
   bool keep_orientation = false, save_paths = false;
-  long limit = 0, first = 0;
+  long limit = 0, first = 0, baseline_limit = 0, seeds = 30;
   int threads = 1;
   std::string planners = "vcmp,ompl";
   double timeout = 10.0;
+  double ompl_delta = 0, ompl_range = 0;  // 0: the suite's tuned value (ompl_tuning)
   std::uint64_t seed = 1;
-  std::vector<std::string> set;
+  std::vector<std::string> set, meta;
 };
 
 std::string shared_dir() {
@@ -49,9 +55,27 @@ std::string shared_dir() {
   return VCMP_SHARED_DIR;
 }
 
+bool whole_body_suite(const std::string& s) { return s == "bimanual" || s == "humanoid"; }
+
+// OMPL's ProjectedStateSpace delta and RRTConnect range per suite, chosen by the sweep
+// (tools/ompl_sweep.py; table and criterion in docs/benchmarks.md).
+struct OmplTuning {
+  double delta, range;
+};
+OmplTuning ompl_tuning(const std::string& suite, bool keep_orientation) {
+  if (suite == "plane") return keep_orientation ? OmplTuning{0.1, 1.0} : OmplTuning{0.1, 1.0};
+  if (suite == "lp" || suite == "pp") return {0.1, 1.0};
+  if (suite == "lpo" || suite == "ppo") return {0.1, 1.0};
+  if (suite == "maze") return {0.1, 1.0};
+  if (suite == "bimanual") return {0.1, 1.0};
+  if (suite == "humanoid") return {0.1, 1.0};
+  return {0.1, 1.0};  // problem files: the reference setting
+}
+
 struct SuiteSpec {
   std::string name, format, problems, scene;
-  bool keep_orientation = false;  // use the file's orientation bounds as they are
+  bool keep_orientation = false;             // use the file's orientation bounds as they are
+  std::vector<whole_body::SuiteTask> tasks;  // whole-body suites: one problem file per task
 };
 
 SuiteSpec suite_spec(const BenchOptions& o) {
@@ -65,7 +89,14 @@ SuiteSpec suite_spec(const BenchOptions& o) {
     for (const char* g : {"lp", "lpo", "pp", "ppo"})
       if (o.suite == g)
         return {g, g[0] == 'l' ? "mcvamp-line" : "mcvamp-plane", example_directory() + "/benchmarks/" + g + ".json", "", true};
-    throw Error("--suite '" + o.suite + "' is unknown (available: plane, maze, lp, lpo, pp, ppo)");
+    if (whole_body_suite(o.suite)) {
+      if (!o.robot.empty() || !o.srdf.empty()) throw Error("--robot/--srdf: suite '" + o.suite + "' names its robot in its problem files");
+      if (o.keep_orientation) throw Error("--keep-orientation is only used with plane and line problems");
+      SuiteSpec s{o.suite, "whole-body", "", ""};
+      s.tasks = whole_body::suite_tasks(o.suite);
+      return s;
+    }
+    throw Error("--suite '" + o.suite + "' is unknown (available: plane, maze, lp, lpo, pp, ppo, bimanual, humanoid)");
   }
   if (o.problems.empty()) throw Error("give --suite NAME or --problems FILE --format FORMAT");
   if (o.format != "mcvamp-plane" && o.format != "mcvamp-line" && o.format != "mcvamp-maze")
@@ -104,12 +135,16 @@ json problem_doc(const SuiteSpec& s, const BenchOptions& o, std::size_t index) {
   return doc;
 }
 
-struct Record {
-  json j;
-  bool ok = false;
+// One unit of work: a problem (Panda suites: index in the file) or a task and seed (whole-body).
+struct Item {
+  std::size_t index = 0;  // record index: problem index, or seed number within the task
+  std::size_t rank = 0;   // position among the selected problems / seeds (for --baseline-limit)
+  int task = -1;          // whole-body: index into SuiteSpec::tasks
 };
 
-json run_one(const std::string& planner, const Problem& p, const BenchOptions& o, std::size_t index) {
+bool is_ompl(const std::string& planner) { return planner.rfind("ompl", 0) == 0; }
+
+json run_one(const std::string& planner, const Problem& p, const BenchOptions& o, const SuiteSpec& spec, std::size_t index) {
   json r{{"planner", planner}, {"index", index}, {"obstacles", p.environment ? p.environment->size() : 0}};
   planning::PlanResult res;
   auto space = p.space<>();
@@ -123,13 +158,18 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
     planning::Planner<simd::Default> pl(p.space<>(), s);
     res = pl.plan(p.start, p.goal);
 #if defined(VCMP_HAVE_OMPL)
-  } else if (planner == "ompl" || planner == "ompl-vcmp-projection") {
+  } else if (is_ompl(planner)) {
+    const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);
     baseline::OmplSettings s;
     s.timeout = o.timeout;
+    s.delta = o.ompl_delta > 0 ? o.ompl_delta : t.delta;
+    s.range = o.ompl_range > 0 ? o.ompl_range : t.range;
     s.our_projection = planner == "ompl-vcmp-projection";
     s.resolution = p.settings.resolution;
     s.tolerance = p.projection.tolerance;
     s.projection.tolerance = p.projection.tolerance;
+    s.projection.max_iterations = p.projection.max_iterations;
+    s.projection.max_step = p.projection.max_step;
     const ConstraintSet empty(p.model);
     res = baseline::plan_ompl(*p.collision, p.constraints ? *p.constraints : empty, p.start, p.goal, s);
 #endif
@@ -139,22 +179,78 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
   r["solved"] = res.solved();
   r["planning_time_ns"] = res.planning_time_ns;
   r["iterations"] = res.iterations;
+  r["nodes"] = res.nodes;
   r["path_cost"] = res.cost;
   r["simplified_cost"] = res.simplified_cost;
   if (!res.solved()) r["reason"] = res.reason;
   bool valid = false;
   if (res.solved()) {
     const auto& path = res.simplified.empty() ? res.path : res.simplified;
-    // vcmp guarantees dense paths; OMPL's are checked at its waypoints and, for collisions, between them.
-    const bool dense = constrained && planner.rfind("vcmp", 0) == 0;
+    // vcmp guarantees dense paths (every gap within the resolution, so constraints hold at every
+    // interpolated point); OMPL's constraints are checked at its waypoints (its interpolation is
+    // the manifold traversal at delta) and, for collisions, between them as well.
+    const bool dense = constrained && !is_ompl(planner);
     const auto check = planning::check_path(*space, path, p.settings.resolution, dense, &p.start, &p.goal);
     valid = check.ok;
     r["worst_residual"] = check.worst_residual;
     if (!check.ok) r["invalid"] = check.message;
+    if (!spec.tasks.empty()) {  // whole-body: quasi-static check (feet, CoM margin, loops, hands, collisions)
+      const double res_check = dense ? p.settings.resolution : 1e30;
+      const auto qs = whole_body::quasi_static_check(p, path, res_check);
+      const double tol = p.projection.check_tolerance;
+      r["quasi_static_ok"] = qs.ok(tol);
+      if (qs.com_margin.present) r["com_margin"] = qs.com_margin.value;
+      if (!qs.ok(tol)) {
+        valid = false;
+        if (!r.contains("invalid")) r["invalid"] = qs.text(tol);
+      }
+    }
     if (o.save_paths) r["path"] = path;
   }
   r["valid"] = valid;
   return r;
+}
+
+std::string command_output(const std::string& cmd) {
+  std::string out;
+  if (FILE* f = popen(cmd.c_str(), "r")) {
+    char buf[256];
+    while (fgets(buf, sizeof buf, f)) out += buf;
+    pclose(f);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+json machine_meta() {
+  json m;
+  const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  m["date"] = buf;
+  std::string cpu = command_output("lscpu 2>/dev/null | sed -n 's/^Model name: *//p' | head -1");
+  if (cpu.empty()) {
+    std::ifstream info("/proc/cpuinfo");
+    for (std::string line; std::getline(info, line);)
+      if (line.rfind("model name", 0) == 0) {
+        cpu = line.substr(line.find(':') + 2);
+        break;
+      }
+  }
+  m["cpu"] = cpu;
+  const std::string mhz = command_output("lscpu 2>/dev/null | sed -n 's/^CPU max MHz: *//p' | head -1");
+  if (!mhz.empty()) m["cpu_max_mhz"] = mhz;
+  m["cores"] = std::thread::hardware_concurrency();
+  m["lanes"] = simd::width<simd::Default>;
+  m["load_average_start"] = load_average();
+  return m;
 }
 
 int run(const BenchOptions& o) {
@@ -167,33 +263,73 @@ int run(const BenchOptions& o) {
       static const std::set<std::string> known{"vcmp", "vcmp-one-stage", "ompl", "ompl-vcmp-projection"};
       if (!known.count(item)) throw Error("--planners: unknown planner '" + item + "' (vcmp, vcmp-one-stage, ompl, ompl-vcmp-projection)");
 #if !defined(VCMP_HAVE_OMPL)
-      if (item.rfind("ompl", 0) == 0) throw Error("--planners: this build has no OMPL baseline");
+      if (is_ompl(item)) throw Error("--planners: this build has no OMPL baseline");
 #endif
       planners.push_back(item);
     }
   }
+  if (planners.empty()) throw Error("--planners: give at least one planner");
   if (o.threads < 1) throw Error("--threads must be at least 1");
   if (!(o.timeout > 0)) throw Error("--timeout must be positive");
-  const std::size_t total = count_problems(spec.problems);
-  if (o.first < 0 || static_cast<std::size_t>(o.first) >= total)
-    throw Error("--first " + std::to_string(o.first) + " is outside the " + std::to_string(total) + " problems of " + spec.problems);
-  std::size_t end = total;
-  if (o.limit > 0) end = std::min(total, static_cast<std::size_t>(o.first + o.limit));
-  std::vector<std::size_t> indices;
-  for (std::size_t i = o.first; i < end; ++i) indices.push_back(i);
+  if (o.ompl_delta < 0) throw Error("--ompl-delta must be positive");
+  if (o.ompl_range < 0) throw Error("--ompl-range must be positive");
+  if (o.baseline_limit < 0) throw Error("--baseline-limit must not be negative");
+  if (o.limit < 0) throw Error("--limit must not be negative");
+  json extra_meta = json::object();
+  for (const auto& kv : o.meta) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) throw Error("--meta '" + kv + "': expected KEY=VALUE");
+    extra_meta[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+
+  // Work items, and the problems of whole-body tasks (loaded once, shared read-only by the threads).
+  std::vector<Item> items;
+  std::vector<std::shared_ptr<const Problem>> task_problems;
+  if (!spec.tasks.empty()) {
+    if (o.seeds < 1) throw Error("--seeds must be at least 1");
+    const long ntasks = static_cast<long>(spec.tasks.size());
+    if (o.first < 0 || o.first >= ntasks)
+      throw Error("--first " + std::to_string(o.first) + " is outside the " + std::to_string(ntasks) + " tasks of suite " + spec.name);
+    const long end = o.limit > 0 ? std::min(ntasks, o.first + o.limit) : ntasks;
+    task_problems.resize(spec.tasks.size());
+    for (long t = o.first; t < end; ++t) {
+      task_problems[t] = std::make_shared<const Problem>(load_problem(spec.tasks[t].file, o.set));
+      for (long k = 0; k < o.seeds; ++k) items.push_back({static_cast<std::size_t>(k), static_cast<std::size_t>(k), static_cast<int>(t)});
+    }
+  } else {
+    const std::size_t total = count_problems(spec.problems);
+    if (o.first < 0 || static_cast<std::size_t>(o.first) >= total)
+      throw Error("--first " + std::to_string(o.first) + " is outside the " + std::to_string(total) + " problems of " + spec.problems);
+    std::size_t end = total;
+    if (o.limit > 0) end = std::min(total, static_cast<std::size_t>(o.first + o.limit));
+    for (std::size_t i = o.first; i < end; ++i) items.push_back({i, i - o.first, -1});
+  }
+  auto load_item = [&](const Item& it) -> std::shared_ptr<const Problem> {
+    if (it.task >= 0) return task_problems[it.task];
+    return std::make_shared<const Problem>(load_problem_string(problem_doc(spec, o, it.index).dump(), spec.problems, ".", o.set));
+  };
+  // (item, planner) jobs; the OMPL planners only on the first --baseline-limit problems (or seeds).
+  std::vector<std::pair<std::size_t, std::string>> jobs;
+  for (std::size_t i = 0; i < items.size(); ++i)
+    for (const auto& pl : planners)
+      if (!is_ompl(pl) || o.baseline_limit == 0 || items[i].rank < static_cast<std::size_t>(o.baseline_limit)) jobs.emplace_back(i, pl);
 
   fs::path dir = o.out.empty() ? fs::path("bench-" + spec.name) : fs::path(o.out);
   fs::create_directories(dir);
   std::ofstream results(dir / "results.jsonl");
   if (!results) throw Error("cannot write " + (dir / "results.jsonl").string());
 
+  json meta = machine_meta();
+#if defined(VCMP_HAVE_OMPL)
+  baseline::seed_ompl(o.seed);  // before OMPL makes its first random generator
+#endif
   // Warm-up (caches, OMPL's lazy initialization): one untimed run of each planner on the first problem.
   try {
-    const Problem p = load_problem_string(problem_doc(spec, o, indices.front()).dump(), spec.problems, ".", o.set);
+    const auto p = load_item(items.front());
     for (const auto& pl : planners) {
       BenchOptions w = o;
       w.timeout = std::min(o.timeout, 1.0);
-      run_one(pl, p, w, indices.front());
+      run_one(pl, *p, w, spec, items.front().index);
     }
   } catch (const Error&) {
   }
@@ -202,28 +338,31 @@ int run(const BenchOptions& o) {
   std::atomic<std::size_t> next{0}, done{0};
   const bool tty = isatty(STDERR_FILENO);
   std::map<std::string, int> solved;
-  const std::size_t jobs = indices.size() * planners.size();
   auto worker = [&] {
-    for (std::size_t k = next++; k < jobs; k = next++) {
-      const std::size_t index = indices[k / planners.size()];
-      const std::string& planner = planners[k % planners.size()];
+    for (std::size_t k = next++; k < jobs.size(); k = next++) {
+      const Item& it = items[jobs[k].first];
+      const std::string& planner = jobs[k].second;
       json r;
       try {
-        const Problem p = load_problem_string(problem_doc(spec, o, index).dump(), spec.problems, ".", o.set);
-        r = run_one(planner, p, o, index);
+        const auto p = load_item(it);
+        r = run_one(planner, *p, o, spec, it.index);
       } catch (const Error& e) {  // start or goal invalid for this robot model: attempted, unsolved
-        r = {{"planner", planner}, {"index", index},       {"obstacles", nullptr},
+        r = {{"planner", planner}, {"index", it.index},    {"obstacles", nullptr},
              {"solved", false},    {"valid", false},       {"planning_time_ns", 0},
              {"iterations", 0},    {"path_cost", nullptr}, {"simplified_cost", nullptr},
              {"reason", e.what()}};
       }
       r["suite"] = spec.name;
+      if (it.task >= 0) {
+        r["task"] = spec.tasks[it.task].name;
+        r["seed"] = o.seed + it.index;
+      }
       std::lock_guard<std::mutex> lock(mu);
-      results << r.dump() << "\n";
+      results << r.dump() << "\n" << std::flush;
       solved[planner] += r["solved"].get<bool>() && r["valid"].get<bool>();
       ++done;
       if (tty) {
-        std::cerr << "\r[" << done << "/" << jobs << "]";
+        std::cerr << "\r[" << done << "/" << jobs.size() << "]";
         for (const auto& pl : planners) std::cerr << " " << pl << " " << solved[pl];
         std::cerr << "   " << std::flush;
       }
@@ -235,28 +374,33 @@ int run(const BenchOptions& o) {
   if (tty) std::cerr << "\n";
   results.close();
 
-  json meta{{"suite", spec.name},
-            {"problems", spec.problems},
-            {"robot", o.robot.empty() ? "panda (built-in)" : o.robot},
-            {"planners", planners},
-            {"timeout_s", o.timeout},
-            {"threads", o.threads},
-            {"keep_orientation", o.keep_orientation}};
-  {
-    const auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-    char buf[64];
-    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-    meta["date"] = buf;
-    std::ifstream cpu("/proc/cpuinfo");
-    std::string line;
-    while (std::getline(cpu, line))
-      if (line.rfind("model name", 0) == 0) {
-        meta["cpu"] = line.substr(line.find(':') + 2);
-        break;
-      }
-    meta["cores"] = std::thread::hardware_concurrency();
-    meta["lanes"] = simd::width<simd::Default>;
+  meta["load_average_end"] = load_average();
+  meta["suite"] = spec.name;
+  if (spec.tasks.empty())
+    meta["problems"] = spec.problems;
+  else {
+    json tasks = json::array();
+    for (const auto& t : spec.tasks) tasks.push_back(t.file);
+    meta["problems"] = tasks;
+    meta["seeds_per_task"] = o.seeds;
   }
+  meta["selection"] = "first " + std::to_string(o.first) + ", limit " + (o.limit > 0 ? std::to_string(o.limit) : std::string("none"));
+  meta["robot"] = !spec.tasks.empty() ? "from the problem files" : o.robot.empty() ? "panda (built-in)" : o.robot;
+  meta["planners"] = planners;
+  meta["timeout_s"] = o.timeout;
+  meta["threads"] = o.threads;
+  meta["keep_orientation"] = o.keep_orientation;
+  meta["base_seed"] = o.seed;
+  if (std::any_of(planners.begin(), planners.end(), is_ompl)) {
+    const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);
+    meta["ompl_delta"] = o.ompl_delta > 0 ? o.ompl_delta : t.delta;
+    meta["ompl_range"] = o.ompl_range > 0 ? o.ompl_range : t.range;
+    if (o.baseline_limit > 0)
+      meta["baseline_limit"] = std::string("OMPL planners ran on the first ") + std::to_string(o.baseline_limit) +
+                               (spec.tasks.empty() ? " problems" : " seeds of each task") + " only";
+  }
+  if (!o.set.empty()) meta["settings"] = o.set;
+  meta.update(extra_meta);
   std::ofstream(dir / "meta.json") << meta.dump(2) << "\n";
 
   std::string tools = VCMP_TOOLS_DIR;
@@ -274,22 +418,28 @@ const Register bench{
     {"bench", "Benchmark suites against OMPL: results.jsonl, summary.json, report.md, cdf.png/svg",
      [](CLI::App& app) -> std::function<int()> {
        auto o = std::make_shared<BenchOptions>();
-       app.add_option("--suite", o->suite, "Suite: plane, maze, lp, lpo, pp, ppo");
+       app.add_option("--suite", o->suite, "Suite: plane, maze, lp, lpo, pp, ppo, bimanual, humanoid");
        app.add_option("--problems", o->problems, "Problem file (instead of --suite)");
        app.add_option("--format", o->format, "mcvamp-plane, mcvamp-line or mcvamp-maze (with --problems)");
        app.add_option("--scene", o->scene, "Maze scene (mcvamp-maze)");
        app.add_option("--robot", o->robot, "Built-in robot or URDF (default: the built-in panda)");
        app.add_option("--srdf", o->srdf, "SRDF with --robot URDF");
        app.add_flag("--keep-orientation", o->keep_orientation, "plane/line: keep the file's orientation bounds");
-       app.add_option("--limit", o->limit, "At most N problems");
-       app.add_option("--first", o->first, "Index of the first problem");
+       app.add_option("--limit", o->limit, "At most N problems (whole-body suites: N tasks)");
+       app.add_option("--first", o->first, "Index of the first problem (whole-body suites: first task)");
+       app.add_option("--seeds", o->seeds, "Whole-body suites: seeds per task")->capture_default_str();
+       app.add_option("--baseline-limit", o->baseline_limit, "OMPL planners only on the first N problems (or seeds per task); 0: all")
+           ->capture_default_str();
        app.add_option("--threads", o->threads, "Planner threads (one planner each)")->capture_default_str();
        app.add_option("--planners", o->planners, "vcmp, vcmp-one-stage, ompl, ompl-vcmp-projection")->capture_default_str();
        app.add_option("--timeout", o->timeout, "Seconds per problem and planner")->capture_default_str();
-       app.add_option("--seed", o->seed, "Base seed (problem i uses seed + i)")->capture_default_str();
+       app.add_option("--ompl-delta", o->ompl_delta, "OMPL ProjectedStateSpace delta (default: the suite's swept value)");
+       app.add_option("--ompl-range", o->ompl_range, "OMPL RRTConnect range (default: the suite's swept value)");
+       app.add_option("--seed", o->seed, "Base seed (problem or seed i uses seed + i)")->capture_default_str();
        app.add_flag("--save-paths", o->save_paths, "Store every path in results.jsonl");
        app.add_option("-o,--out", o->out, "Output directory (default: bench-<suite>)");
        app.add_option("--set", o->set, "key=value planner setting overrides");
+       app.add_option("--meta", o->meta, "KEY=VALUE written into meta.json (e.g. the commit)");
        return [o] { return run(*o); };
      }}};
 

@@ -7,7 +7,9 @@
 #include <set>
 #include <sstream>
 
+#include "vcmp/io/constraints.hpp"
 #include "vcmp/io/robot_loader.hpp"
+#include "vcmp/io/scene.hpp"
 
 #ifndef VCMP_SOURCE_EXAMPLE_DIR
 #define VCMP_SOURCE_EXAMPLE_DIR ""
@@ -137,124 +139,6 @@ std::string resolve(const std::string& base, const std::string& p) {
   return (fs::path(base) / p).lexically_normal().string();
 }
 
-void add_obstacles(Environment& env, const Node& n) {
-  n.object({"cuboids", "spheres", "capsules", "cylinders", "schema", "units", "frame", "quaternion_convention", "description"});
-  auto name_of = [](const Node& o) { return o.has("name") ? o["name"].string() : std::string(); };
-  if (n.has("cuboids")) {
-    const Node list = n["cuboids"];
-    for (std::size_t i = 0; i < list.array(); ++i) {
-      const Node o = list.at(i);
-      o.object({"name", "center", "half_extents", "orientation_wxyz", "source_full_extents"});
-      const Vec3d h = vec3(o.need("half_extents"));
-      if (!(h.x > 0 && h.y > 0 && h.z > 0)) o["half_extents"].fail("must be positive");
-      env.add_cuboid(name_of(o), vec3(o.need("center")), h,
-                     o.has("orientation_wxyz") ? quat(o["orientation_wxyz"]) : std::array<double, 4>{1, 0, 0, 0});
-    }
-  }
-  if (n.has("spheres")) {
-    const Node list = n["spheres"];
-    for (std::size_t i = 0; i < list.array(); ++i) {
-      const Node o = list.at(i);
-      o.object({"name", "center", "radius"});
-      const double r = o.need("radius").number();
-      if (!(r > 0)) o["radius"].fail("must be positive");
-      env.add_sphere(name_of(o), vec3(o.need("center")), r);
-    }
-  }
-  if (n.has("capsules")) {
-    const Node list = n["capsules"];
-    for (std::size_t i = 0; i < list.array(); ++i) {
-      const Node o = list.at(i);
-      o.object({"name", "from", "to", "radius"});
-      const double r = o.need("radius").number();
-      if (!(r > 0)) o["radius"].fail("must be positive");
-      env.add_capsule(name_of(o), vec3(o.need("from")), vec3(o.need("to")), r);
-    }
-  }
-  if (n.has("cylinders")) {
-    const Node list = n["cylinders"];
-    for (std::size_t i = 0; i < list.array(); ++i) {
-      const Node o = list.at(i);
-      o.object({"name", "center", "orientation_wxyz", "radius", "half_length"});
-      const double r = o.need("radius").number(), h = o.need("half_length").number();
-      if (!(r > 0)) o["radius"].fail("must be positive");
-      if (!(h > 0)) o["half_length"].fail("must be positive");
-      env.add_cylinder(name_of(o), vec3(o.need("center")),
-                       o.has("orientation_wxyz") ? quat(o["orientation_wxyz"]) : std::array<double, 4>{1, 0, 0, 0}, r, h);
-    }
-  }
-}
-
-Attachment attachment(const Node& o, const Model& m) {
-  o.object({"name", "link", "offset", "spheres", "touch_links"});
-  Attachment a;
-  a.name = o.has("name") ? o["name"].string() : "attachment";
-  a.frame = o.need("link").string();
-  if (!m.has_frame(a.frame)) o["link"].fail("names frame '" + a.frame + "', which robot '" + m.name + "' does not have");
-  if (o.has("offset")) a.offset = pose(o["offset"]);
-  const Node s = o.need("spheres");
-  if (s.array() == 0) s.fail("must hold at least one sphere");
-  for (std::size_t i = 0; i < s.array(); ++i) {
-    const Node e = s.at(i);
-    e.object({"center", "radius"});
-    const double r = e.need("radius").number();
-    if (!(r > 0)) e["radius"].fail("must be positive");
-    a.spheres.emplace_back(vec3(e.need("center")), r);
-  }
-  if (o.has("touch_links")) {
-    const Node t = o["touch_links"];
-    for (std::size_t i = 0; i < t.array(); ++i) a.touch_links.push_back(t.at(i).string());
-  }
-  return a;
-}
-
-void add_constraint(ConstraintSet& cs, const Node& o, std::size_t index) {
-  const std::string type = o.need("type").string();
-  const std::string name = o.has("name") ? o["name"].string() : type + "[" + std::to_string(index) + "]";
-  auto offset = [&] { return o.has("offset") ? pose(o["offset"]) : Transformd::identity(); };
-  try {
-    if (type == "task_space") {
-      o.object({"type", "name", "frame", "offset", "reference", "lower", "upper"});
-      cs.add_task_space(name, o.need("frame").string(), offset(), o.has("reference") ? pose(o["reference"]) : Transformd::identity(),
-                        bounds6(o.need("lower")), bounds6(o.need("upper")));
-    } else if (type == "fixed_pose") {
-      o.object({"type", "name", "frame", "offset", "pose"});
-      cs.add_fixed_pose(name, o.need("frame").string(), offset(), pose(o.need("pose")));
-    } else if (type == "relative_pose") {
-      o.object({"type", "name", "frame", "relative_to", "target", "lower", "upper"});
-      cs.add_relative_pose(name, o.need("frame").string(), o.need("relative_to").string(),
-                           o.has("target") ? pose(o["target"]) : Transformd::identity(), bounds6(o.need("lower")),
-                           bounds6(o.need("upper")));
-    } else if (type == "com_polygon") {
-      o.object({"type", "name", "polygon"});
-      const Node p = o.need("polygon");
-      std::vector<std::array<double, 2>> poly;
-      for (std::size_t i = 0; i < p.array(); ++i) {
-        const auto v = p.at(i).numbers(2);
-        poly.push_back({v[0], v[1]});
-      }
-      cs.add_com_polygon(name, std::move(poly));
-    } else if (type == "distance") {
-      o.object({"type", "name", "frame_a", "point_a", "frame_b", "point_b", "length", "min", "max"});
-      double lo = 0, hi = 0;
-      if (o.has("length")) {
-        lo = hi = o["length"].number();
-      } else {
-        lo = o.need("min").number();
-        hi = o.need("max").number();
-      }
-      cs.add_distance(name, o.need("frame_a").string(), o.has("point_a") ? vec3(o["point_a"]) : Vec3d{0, 0, 0}, o.need("frame_b").string(),
-                      o.has("point_b") ? vec3(o["point_b"]) : Vec3d{0, 0, 0}, lo, hi);
-    } else {
-      o["type"].fail("is '" + type + "'; expected task_space, fixed_pose, relative_pose, com_polygon or distance");
-    }
-  } catch (const Error& e) {
-    const std::string msg = e.what();
-    if (msg.rfind(o.file, 0) == 0) throw;
-    throw Error(o.where() + ": " + msg);
-  }
-}
-
 struct Settable {
   const char* key;
   enum Kind { Real, Int, Bool } kind;
@@ -358,11 +242,16 @@ std::vector<double> prepare_endpoint(const Problem& p, const std::vector<double>
         if (before[i] > before[worst]) worst = i;
       bool holds = conv;
       for (double v : after) holds = holds && v <= p.projection.check_tolerance;
+      std::size_t stays = 0;  // the constraint left most violated after projection
+      for (std::size_t i = 0; i < after.size(); ++i)
+        if (after[i] > after[stays]) stays = i;
       if (!holds || moved > p.seed_distance)
         throw Error(p.source + ": " + what + " is not near the constraint manifold: constraint '" + (*p.constraints)[worst].name +
                     "' is violated by " + std::to_string(before[worst]) +
                     (holds ? " and projecting it moves it " + std::to_string(moved) + " (more than projection.seed_distance)"
-                           : " and projection did not converge"));
+                           : " and projection did not converge: after projection, constraint '" + (*p.constraints)[stays].name +
+                                 "' stays violated by " + std::to_string(after[stays]) + " (tolerance " +
+                                 std::to_string(p.projection.check_tolerance) + ")"));
       out = g;
     }
   }
@@ -430,27 +319,13 @@ void import_maze(Problem& p, const Node& imp, const std::string& base, const std
     imp["index"].fail("is " + std::to_string(index) + ", but '" + file + "' has " + std::to_string(list.array()) + " problems");
   const Node o = list.at(static_cast<std::size_t>(index));
   const Node s{scene, scene_file, ""};
-  auto env = std::make_shared<Environment>();
-  const Node cubes = s.need("cuboids");
-  for (std::size_t i = 0; i < cubes.array(); ++i) {
-    const Node c = cubes.at(i);
-    env->add_cuboid(c.has("name") ? c["name"].string() : "", vec3(c.need("center")), vec3(c.need("half_extents")),
-                    c.has("orientation_wxyz") ? quat(c["orientation_wxyz"]) : std::array<double, 4>{1, 0, 0, 0});
+  try {
+    p.environment = std::make_shared<Environment>(load_scene_file(scene_file));
+    p.attachments = load_scene_attachments(scene_file, *p.model);
+  } catch (const Error& e) {
+    throw Error(imp["scene"].where() + ": " + e.what());
   }
-  p.environment = env;
-  if (s.has("attachment")) {
-    const Node a = s["attachment"];
-    Attachment att;
-    att.name = "pen";
-    att.frame = eef;  // the scene's `link` is prose naming the end effector
-    if (a.has("offset_in_link")) {
-      const Node off = a["offset_in_link"];
-      att.offset = from_quaternion_xyz(quat(off.need("orientation_wxyz")), vec3(off.need("position")));
-    }
-    const Node sp = a.need("spheres");
-    for (std::size_t i = 0; i < sp.array(); ++i) att.spheres.emplace_back(vec3(sp.at(i).need("center")), sp.at(i).need("radius").number());
-    p.attachments = {att};
-  }
+  for (auto& att : p.attachments) att.frame = eef;  // the scene's `link` is prose naming the end effector
   const Node t = s.need("task_space_region");
   auto rte = t.need("eef_to_offset_rTe"), wtr = t.need("world_to_reference_wTr");
   auto cs = std::make_shared<ConstraintSet>(p.model);
@@ -478,9 +353,28 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
         const bool builtin = std::find(names.begin(), names.end(), name) != names.end();
         p.model = std::make_shared<Model>(load_robot(builtin ? name : resolve(base, name)));
       } else {
-        r.object({"urdf", "srdf"});
-        p.model = std::make_shared<Model>(
-            load_urdf(resolve(base, r.need("urdf").string()), r.has("srdf") ? resolve(base, r["srdf"].string()) : ""));
+        r.object({"urdf", "srdf", "floating_base"});
+        const std::string urdf = resolve(base, r.need("urdf").string()), srdf = r.has("srdf") ? resolve(base, r["srdf"].string()) : "";
+        if (r.has("floating_base")) {
+          // A floating joint "floating_base" from "world" to the named root link (for URDFs that leave it out, e.g. G1's).
+          const std::string root_link = r["floating_base"].string();
+          std::ifstream in(urdf);
+          if (!in) throw Error("cannot open URDF '" + urdf + "'");
+          std::stringstream ss;
+          ss << in.rdbuf();
+          std::string text = ss.str();
+          const auto robot = text.find("<robot");
+          if (robot == std::string::npos) throw Error(urdf + ": no <robot> element");
+          text.insert(text.find('>', robot) + 1,
+                      "<link name=\"world\"/><joint name=\"floating_base\" type=\"floating\"><parent link=\"world\"/>"
+                      "<child link=\"" +
+                          root_link + "\"/></joint>");
+          Model m = load_urdf_string(text, urdf + " (floating base at '" + root_link + "')");
+          if (!srdf.empty()) apply_srdf(m, srdf);
+          p.model = std::make_shared<Model>(std::move(m));
+        } else {
+          p.model = std::make_shared<Model>(load_urdf(urdf, srdf));
+        }
       }
     } catch (const Error& e) {
       throw Error(r.where() + ": " + e.what());
@@ -527,28 +421,32 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
     const int n = p.model->dof_count();
     p.start_given = root.need("start").numbers(n);
     p.goal_given = root.need("goal").numbers(n);
-    auto env = std::make_shared<Environment>();
+    // Obstacles and attachments: the scene format (docs/scene.md), inline or as a scene file.
     if (root.has("environment")) {
       const Node e = root["environment"];
-      if (e.j.is_string()) {
-        const std::string f = resolve(base, e.string());
-        const json scene = read_json(f, "environment");
-        add_obstacles(*env, Node{scene, f, ""});
-      } else {
-        add_obstacles(*env, e);
+      try {
+        if (e.j.is_string()) {
+          const std::string f = resolve(base, e.string());
+          p.environment = std::make_shared<Environment>(load_scene_file(f));
+          p.attachments = load_scene_attachments(f, *p.model);
+        } else {
+          p.environment = std::make_shared<Environment>(environment_from_json(e.j, e.where()));
+          p.attachments = attachments_from_json(e.j, *p.model, e.where());
+        }
+      } catch (const Error& err) {
+        const std::string msg = err.what();
+        if (msg.rfind(source, 0) == 0) throw;
+        throw Error(e.where() + ": " + msg);
       }
     }
-    p.environment = env;
     if (root.has("attachments")) {
       const Node a = root["attachments"];
-      for (std::size_t i = 0; i < a.array(); ++i) p.attachments.push_back(attachment(a.at(i), *p.model));
+      a.array();
+      for (auto& att : attachments_from_json(json{{"attachments", a.j}}, *p.model, source)) p.attachments.push_back(std::move(att));
     }
-    if (root.has("constraints")) {
-      const Node c = root["constraints"];
-      auto cs = std::make_shared<ConstraintSet>(p.model);
-      for (std::size_t i = 0; i < c.array(); ++i) add_constraint(*cs, c.at(i), i);
-      p.constraints = cs;
-    }
+    // The constraint stack: the format of docs/constraints.md.
+    if (root.has("constraints") && root["constraints"].array() > 0)
+      p.constraints = std::make_shared<ConstraintSet>(constraints_from_json(root["constraints"].j, p.model, source));
   }
   if (root.has("planner")) read_settings(p, root["planner"], "");
   if (root.has("projection")) read_settings(p, root["projection"], "projection.");

@@ -284,14 +284,17 @@ std::vector<Attachment> attachments_from_json(const json& doc, const Model& mode
   for (std::size_t i = 0; i < l.size(); ++i) {
     const std::string w = where + ": attachments[" + std::to_string(i) + "]";
     const json& a = l[i];
-    only_keys(a, w, {"name", "frame", "offset", "spheres", "touch_links"});
+    only_keys(a, w, {"name", "frame", "link", "offset", "spheres", "touch_links"});
     Attachment at;
     at.name = name_of(a, w);
     if (at.name.empty()) at.name = "attachment" + std::to_string(i);
-    const json& f = need(a, "frame", w);
-    if (!f.is_string()) throw Error(w + ".frame must be a string");
+    // "link" is accepted as another name for "frame" (older problem files).
+    if (a.contains("frame") && a.contains("link")) throw Error(w + ": give either 'frame' or 'link', not both");
+    const char* key = a.contains("link") ? "link" : "frame";
+    const json& f = need(a, key, w);
+    if (!f.is_string()) throw Error(w + "." + key + " must be a string");
     at.frame = f.get<std::string>();
-    check_frame(at, w + ".frame");
+    check_frame(at, w + "." + key);
     if (a.contains("offset")) at.offset = pose_of(a["offset"], w + ".offset");
     at.spheres = sphere_list(need(a, "spheres", w), w + ".spheres");
     if (a.contains("touch_links")) {

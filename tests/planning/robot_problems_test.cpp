@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "vcmp/io/problem.hpp"
+#include "vcmp/io/scene.hpp"
 
 using namespace vcmp;
 using json = nlohmann::json;
@@ -99,6 +100,39 @@ TEST(RobotProblems, McvampMazeImports) {
   for (double v : violations(*p.constraints, p.start)) EXPECT_LE(v, p.projection.check_tolerance);
   for (double v : violations(*p.constraints, p.goal)) EXPECT_LE(v, p.projection.check_tolerance);
   EXPECT_FALSE(p.collision->explain(p.start).has_value());
+}
+
+// A problem's environment may be a scene file: its obstacles and attachments are the problem's,
+// exactly as the scene reader gives them; inline scenes and "attachments" use the same format.
+TEST(RobotProblems, EnvironmentFromASceneFile) {
+  json j = demo_json();
+  j.erase("constraints");
+  j["start"] = {0, -0.3, 0, -2.2, 0, 2.0, 0.785};
+  j["goal"] = {0.5, -0.3, 0, -2.2, 0, 2.0, 0.785};
+  j["environment"] = "scenes/panda_table.json";
+  const Problem p = load_problem_string(j.dump(), "scene.json", kExamples);
+  const Model& m = *p.model;
+  const Environment scene = load_scene_file(kExamples + "scenes/panda_table.json");
+  const auto attachments = load_scene_attachments(kExamples + "scenes/panda_table.json", m);
+  ASSERT_EQ(p.environment->size(), scene.size());
+  ASSERT_EQ(p.attachments.size(), attachments.size());
+  ASSERT_EQ(p.attachments.size(), 1u);
+  EXPECT_EQ(p.attachments[0].name, "pen");
+  EXPECT_EQ(p.attachments[0].spheres.size(), attachments[0].spheres.size());
+  // The same scene written inline, with the attachment under "attachments" and "link" for "frame".
+  std::ifstream in(kExamples + "scenes/panda_table.json");
+  json inline_scene = json::parse(in);
+  json att = inline_scene["attachments"];
+  inline_scene.erase("attachments");
+  att[0]["link"] = att[0]["frame"];
+  att[0].erase("frame");
+  j["environment"] = inline_scene;
+  j["attachments"] = att;
+  const Problem q = load_problem_string(j.dump(), "inline.json", kExamples);
+  EXPECT_EQ(q.environment->size(), scene.size());
+  ASSERT_EQ(q.attachments.size(), 1u);
+  EXPECT_EQ(q.attachments[0].frame, "panda_grasptarget");
+  EXPECT_EQ(q.attachments[0].touch_links, attachments[0].touch_links);
 }
 
 // Generated problems: the demo's constraint with random boxes, random seeds on the manifold.
@@ -202,8 +236,20 @@ TEST(RobotProblems, BadInputNamesTheField) {
   e = error_of(with([](json& j) { j["planner"]["rnage"] = 1; }));
   EXPECT_NE(e.find("unknown key 'rnage'"), std::string::npos) << e;
   e = error_of(with([](json& j) { j["environment"]["cuboids"][0]["colour"] = 1; }));
-  EXPECT_NE(e.find("environment.cuboids[0]"), std::string::npos) << e;
+  EXPECT_NE(e.find("field 'environment': cuboids[0]"), std::string::npos) << e;
   EXPECT_NE(e.find("'colour'"), std::string::npos) << e;
+  e = error_of(with([](json& j) {
+    j["attachments"] = {
+        {{"name", "pen"}, {"frame", "panda_hand"}, {"link", "panda_hand"}, {"spheres", {{{"center", {0, 0, 0}}, {"radius", 0.01}}}}}};
+  }));
+  EXPECT_NE(e.find("attachments[0]: give either 'frame' or 'link'"), std::string::npos) << e;
+  e = error_of(with([](json& j) {
+    j["attachments"] = {{{"frame", "no_such_link"}, {"spheres", {{{"center", {0, 0, 0}}, {"radius", 0.01}}}}}};
+  }));
+  EXPECT_NE(e.find("attachments[0].frame"), std::string::npos) << e;
+  EXPECT_NE(e.find("no_such_link"), std::string::npos) << e;
+  e = error_of(with([](json& j) { j["environment"]["capsules"] = {{{"a", {0, 0, 0}}, {"b", {0, 0, 1}}, {"radius", -1}}}; }));
+  EXPECT_NE(e.find("capsules[0]"), std::string::npos) << e;
   e = error_of(with([](json& j) { j["start"] = {0, 1, 2}; }));
   EXPECT_NE(e.find("field 'start' must have 7 values, has 3"), std::string::npos) << e;
   e = error_of(with([](json& j) { j["robot"] = "no_such_robot"; }));
@@ -211,7 +257,7 @@ TEST(RobotProblems, BadInputNamesTheField) {
   EXPECT_NE(e.find("no_such_robot"), std::string::npos) << e;
   e = error_of(with([](json& j) { j["constraints"][0]["frame"] = "no_such_frame"; }));
   EXPECT_NE(e.find("no_such_frame"), std::string::npos) << e;
-  EXPECT_NE(e.find("constraints[0]"), std::string::npos) << e;
+  EXPECT_NE(e.find("hand_level_on_plane"), std::string::npos) << e;  // the constraint, by name
   e = error_of(with([](json& j) { j["planner"]["resolution"] = 2.0; }));
   EXPECT_NE(e.find("'resolution'"), std::string::npos) << e;
   EXPECT_NE(e.find("'range'"), std::string::npos) << e;

@@ -58,6 +58,7 @@ def main():
     ap.add_argument("--timeout", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("-o", "--out", required=True)
+    ap.add_argument("--report-only", action="store_true", help="rewrite OUT/sweep.md from OUT/sweep.json")
     args = ap.parse_args()
     deltas = [float(x) for x in args.deltas.split(",")]
     ranges = [float(x) for x in args.ranges.split(",")]
@@ -70,7 +71,7 @@ def main():
     with open("/proc/loadavg") as f:
         load = " ".join(f.read().split()[:3])
     with tempfile.TemporaryDirectory() as tmp:
-        for suite in args.suites.split(","):
+        for suite in [] if args.report_only else args.suites.split(","):
             cells = []
             for d in deltas:
                 for r in ranges:
@@ -79,7 +80,11 @@ def main():
                     print(f"{suite} delta {d} range {r}: {c['valid']}/{c['attempted']} valid, median {fmt(c['median_ms'])} ms, "
                           f"total {c['total_s']:.2f} s", file=sys.stderr)
             best = min(cells, key=lambda c: (-c["valid"], c["total_s"]))
-            data[suite] = {"cells": cells, "chosen": {"delta": best["delta"], "range": best["range"]},
+            note = ""
+            if best["valid"] == 0:  # nothing solved: keep the reference setting
+                best = next((c for c in cells if (c["delta"], c["range"]) == (0.1, 1.0)), best)
+                note = "no cell solved any problem; the reference setting (delta 0.1, range 1) is kept"
+            data[suite] = {"cells": cells, "chosen": {"delta": best["delta"], "range": best["range"]}, "note": note,
                            "limit": args.seeds if suite in ("bimanual", "humanoid") else args.limit,
                            "timeout_s": args.timeout, "load_average_start": load}
             with open(path, "w") as f:
@@ -87,8 +92,13 @@ def main():
     lines = ["# OMPL delta/range sweep", "",
              "ProjectedStateSpace delta x RRTConnect range; per cell: valid successes, median / mean planning time of the "
              "successes, total time with failures counted at the timeout. Chosen: most valid successes, then least total time.",
+             "Run by tools/ompl_sweep.py (docs/benchmarks.md).",
              ""]
     for suite, d in data.items():
+        best = max(c["valid"] for c in d["cells"])
+        if best == 0 and not d.get("note"):
+            d["chosen"] = {"delta": 0.1, "range": 1.0}
+            d["note"] = "no cell solved any problem; the reference setting (delta 0.1, range 1) is kept"
         what = f"first {d['limit']} seeds of each task" if suite in ("bimanual", "humanoid") else f"first {d['limit']} problems"
         lines += [f"## {suite} ({what}, timeout {d['timeout_s']} s, load average {d['load_average_start']})", "",
                   "| delta | range | valid | invalid paths | median ms | mean ms | total s |", "|---|---|---|---|---|---|---|"]
@@ -96,7 +106,11 @@ def main():
             mark = " **(chosen)**" if (c["delta"], c["range"]) == (d["chosen"]["delta"], d["chosen"]["range"]) else ""
             lines.append(f"| {c['delta']} | {c['range']}{mark} | {c['valid']}/{c['attempted']} | {c['invalid_paths']} | "
                          f"{fmt(c['median_ms'])} | {fmt(c['mean_ms'])} | {c['total_s']:.2f} |")
+        if d.get("note"):
+            lines += ["", d["note"] + "."]
         lines.append("")
+    with open(path, "w") as f:
+        json.dump(data, f, indent=2)
     with open(os.path.join(args.out, "sweep.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
 

@@ -5,11 +5,12 @@
 # Options: --build DIR (default build; the vcmp target is built first unless --no-build), --vcmp EXE (use this
 #          executable, no build), --out DIR,
 #          --only a,b,c (run names below, e.g. plane-builtin,maze-builtin), --vcmp-only (skip the OMPL planners),
-#          --sweep (also re-run the OMPL delta/range sweep into OUT/ompl-sweep/).
+#          --sweep (also re-run the OMPL delta/range sweep into OUT/ompl-sweep/), --commit HASH (the commit the
+#          executable was built from, for meta.json; default: this checkout's HEAD).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
-build=build vcmp="" out="" quick=0 only="" vcmp_only=0 sweep=0 do_build=1
+build=build vcmp="" commit="" out="" quick=0 only="" vcmp_only=0 sweep=0 do_build=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) quick=1 ;;
@@ -19,8 +20,9 @@ while [ $# -gt 0 ]; do
     --only) only=$2; shift ;;
     --vcmp-only) vcmp_only=1 ;;
     --sweep) sweep=1 ;;
+    --commit) commit=$2; shift ;;
     --no-build) do_build=0 ;;
-    -h|--help) sed -n 2,8p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
     *) echo "reproduce_benchmarks.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -34,32 +36,36 @@ fi
 [ -n "$vcmp" ] || { echo "reproduce_benchmarks.sh: no vcmp executable under $build" >&2; exit 2; }
 shared=${VCMP_SHARED_DIR:-$(cd "$root/.." && pwd)/shared}
 spherized=(--robot "$shared/robots/panda/panda_spherized.urdf" --srdf "$shared/robots/panda/panda.srdf")
-commit=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
-git diff --quiet HEAD -- src include apps baseline 2>/dev/null || commit="$commit (with uncommitted changes)"
+if [ -z "$commit" ]; then
+  commit=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
+  git diff --quiet HEAD -- src include apps baseline 2>/dev/null || commit="$commit (with uncommitted changes)"
+fi
 mkdir -p "$out"
 
 # name | bench arguments | OMPL planners | OMPL extra arguments (timeout, subset)
-# Timeouts: 10 s for plane/line problems, 30 s for the maze and the whole-body tasks (the issues' settings).
+# Timeouts: vcmp 10 s (maze 5 s); OMPL 10 s for plane/line problems, 30 s for the maze and the whole-body tasks.
 if [ $quick = 1 ]; then
   runs=(
-    "plane-builtin|--suite plane --limit 3 --timeout 2|ompl|"
-    "maze-builtin|--suite maze --limit 2 --timeout 2|ompl|"
-    "pp-builtin|--suite pp --limit 3 --timeout 2|ompl|"
-    "bimanual|--suite bimanual --seeds 2 --timeout 2 --planners-extra vcmp-one-stage|ompl|--baseline-limit 1"
+    "plane-builtin|--suite plane --limit 3 --timeout 1|ompl|"
+    "maze-builtin|--suite maze --limit 1 --timeout 1|ompl|"
+    "pp-builtin|--suite pp --limit 2 --timeout 1|ompl|"
+    "bimanual|--suite bimanual --seeds 1 --timeout 1 --planners-extra vcmp-one-stage|ompl|"
   )
 else
+  # Most important first. OMPL: 10 s per plane/line problem; maze and whole-body 30 s on a documented prefix
+  # (--baseline-limit), orientation-held suites on the first 20 (OMPL fails most of them; budget).
   runs=(
     "plane-builtin|--suite plane --timeout 10|ompl,ompl-vcmp-projection|"
-    "plane-spherized|--suite plane --timeout 10 ${spherized[*]}|ompl,ompl-vcmp-projection|"
-    "plane_ko-builtin|--suite plane --keep-orientation --timeout 10|ompl,ompl-vcmp-projection|"
-    "lp-builtin|--suite lp --timeout 10|ompl,ompl-vcmp-projection|"
-    "lpo-builtin|--suite lpo --timeout 10|ompl,ompl-vcmp-projection|"
-    "pp-builtin|--suite pp --timeout 10|ompl,ompl-vcmp-projection|"
-    "ppo-builtin|--suite ppo --timeout 10|ompl,ompl-vcmp-projection|"
-    "maze-builtin|--suite maze --timeout 30|ompl|--baseline-limit 20"
-    "maze-spherized|--suite maze --timeout 30 ${spherized[*]}||"
-    "bimanual|--suite bimanual --seeds 30 --timeout 30 --planners-extra vcmp-one-stage|ompl|--baseline-limit 3"
-    "humanoid|--suite humanoid --seeds 30 --timeout 30 --planners-extra vcmp-one-stage|ompl|--baseline-limit 2"
+    "maze-builtin|--suite maze --timeout 5|ompl|--baseline-timeout 30 --baseline-limit 20"
+    "bimanual|--suite bimanual --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 1"
+    "humanoid|--suite humanoid --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 1"
+    "plane-spherized|--suite plane --timeout 10 ${spherized[*]}|ompl|"
+    "pp-builtin|--suite pp --timeout 10|ompl|"
+    "lp-builtin|--suite lp --timeout 10|ompl|"
+    "plane_ko-builtin|--suite plane --keep-orientation --timeout 10|ompl|--baseline-limit 20"
+    "ppo-builtin|--suite ppo --timeout 10|ompl|--baseline-limit 20"
+    "lpo-builtin|--suite lpo --timeout 10|ompl|--baseline-limit 20"
+    "maze-spherized|--suite maze --timeout 5 ${spherized[*]}||"
   )
 fi
 

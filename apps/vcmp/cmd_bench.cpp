@@ -45,6 +45,7 @@ struct BenchOptions {
   int threads = 1;
   std::string planners = "vcmp,ompl";
   double timeout = 10.0;
+  double baseline_timeout = 0;            // OMPL planners' timeout (0: --timeout)
   double ompl_delta = 0, ompl_range = 0;  // 0: the suite's tuned value (ompl_tuning)
   std::uint64_t seed = 1;
   std::vector<std::string> set, meta;
@@ -63,13 +64,13 @@ struct OmplTuning {
   double delta, range;
 };
 OmplTuning ompl_tuning(const std::string& suite, bool keep_orientation) {
-  if (suite == "plane") return keep_orientation ? OmplTuning{0.1, 1.0} : OmplTuning{0.1, 1.0};
-  if (suite == "lp" || suite == "pp") return {0.1, 1.0};
-  if (suite == "lpo" || suite == "ppo") return {0.1, 1.0};
-  if (suite == "maze") return {0.1, 1.0};
-  if (suite == "bimanual") return {0.1, 1.0};
-  if (suite == "humanoid") return {0.1, 1.0};
-  return {0.1, 1.0};  // problem files: the reference setting
+  // Sweep of 2026-12-14 (results/ompl-sweep/): delta {0.05, 0.1, 0.2} x range {0.5, 1, 2}.
+  if (suite == "plane") return keep_orientation ? OmplTuning{0.2, 2.0} : OmplTuning{0.2, 2.0};
+  if (suite == "lp" || suite == "lpo") return {0.2, 1.0};
+  if (suite == "pp") return {0.05, 2.0};
+  if (suite == "ppo") return {0.1, 2.0};
+  // maze, bimanual, humanoid: no cell of the sweep solved any problem; the reference setting.
+  return {0.1, 1.0};
 }
 
 struct SuiteSpec {
@@ -161,7 +162,7 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
   } else if (is_ompl(planner)) {
     const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);
     baseline::OmplSettings s;
-    s.timeout = o.timeout;
+    s.timeout = o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout;
     s.delta = o.ompl_delta > 0 ? o.ompl_delta : t.delta;
     s.range = o.ompl_range > 0 ? o.ompl_range : t.range;
     s.our_projection = planner == "ompl-vcmp-projection";
@@ -271,6 +272,7 @@ int run(const BenchOptions& o) {
   if (planners.empty()) throw Error("--planners: give at least one planner");
   if (o.threads < 1) throw Error("--threads must be at least 1");
   if (!(o.timeout > 0)) throw Error("--timeout must be positive");
+  if (o.baseline_timeout < 0) throw Error("--baseline-timeout must be positive");
   if (o.ompl_delta < 0) throw Error("--ompl-delta must be positive");
   if (o.ompl_range < 0) throw Error("--ompl-range must be positive");
   if (o.baseline_limit < 0) throw Error("--baseline-limit must not be negative");
@@ -329,6 +331,7 @@ int run(const BenchOptions& o) {
     for (const auto& pl : planners) {
       BenchOptions w = o;
       w.timeout = std::min(o.timeout, 1.0);
+      w.baseline_timeout = std::min(o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout, 1.0);
       run_one(pl, *p, w, spec, items.front().index);
     }
   } catch (const Error&) {
@@ -395,6 +398,7 @@ int run(const BenchOptions& o) {
     const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);
     meta["ompl_delta"] = o.ompl_delta > 0 ? o.ompl_delta : t.delta;
     meta["ompl_range"] = o.ompl_range > 0 ? o.ompl_range : t.range;
+    meta["ompl_timeout_s"] = o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout;
     if (o.baseline_limit > 0)
       meta["baseline_limit"] = std::string("OMPL planners ran on the first ") + std::to_string(o.baseline_limit) +
                                (spec.tasks.empty() ? " problems" : " seeds of each task") + " only";
@@ -430,6 +434,7 @@ const Register bench{
        app.add_option("--seeds", o->seeds, "Whole-body suites: seeds per task")->capture_default_str();
        app.add_option("--baseline-limit", o->baseline_limit, "OMPL planners only on the first N problems (or seeds per task); 0: all")
            ->capture_default_str();
+       app.add_option("--baseline-timeout", o->baseline_timeout, "Seconds per problem for the OMPL planners (default: --timeout)");
        app.add_option("--threads", o->threads, "Planner threads (one planner each)")->capture_default_str();
        app.add_option("--planners", o->planners, "vcmp, vcmp-one-stage, ompl, ompl-vcmp-projection")->capture_default_str();
        app.add_option("--timeout", o->timeout, "Seconds per problem and planner")->capture_default_str();

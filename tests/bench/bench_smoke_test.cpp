@@ -1,11 +1,15 @@
 // Quick mode of `vcmp bench`: a few plane problems with vcmp and OMPL, every record complete,
-// every vcmp path valid, and the report files written.
+// every vcmp path valid, and the report files written; a whole-body suite (tasks x seeds, the
+// quasi-static check); the OMPL subset option; tools/reproduce_benchmarks.sh --quick.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -41,11 +45,75 @@ TEST(BenchSmoke, PlaneQuickMode) {
   fs::remove_all(dir);
 }
 
+std::vector<nlohmann::json> records(const fs::path& dir) {
+  std::vector<nlohmann::json> out;
+  std::ifstream in(dir / "results.jsonl");
+  for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+TEST(BenchSmoke, BimanualTasksAndSeeds) {
+  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_bimanual";
+  fs::remove_all(dir);
+  ASSERT_EQ(run("bench --suite bimanual --seeds 2 --planners vcmp,vcmp-one-stage --timeout 5 -o " + dir.string()), 0);
+  const auto rs = records(dir);
+  ASSERT_EQ(rs.size(), 12u);  // 3 tasks x 2 seeds x 2 planners
+  std::set<std::string> tasks;
+  for (const auto& r : rs) {
+    tasks.insert(r.at("task").get<std::string>());
+    if (r.at("planner") == "vcmp") {  // the ablation's paths are re-checked too, but not asserted here
+      EXPECT_TRUE(r.at("valid").get<bool>()) << r.dump();
+      EXPECT_TRUE(r.at("quasi_static_ok").get<bool>()) << r.dump();
+    }
+    EXPECT_LT(r.at("index").get<int>(), 2);
+  }
+  EXPECT_EQ(tasks.size(), 3u);
+  std::ifstream summary(dir / "summary.json");
+  const auto s = nlohmann::json::parse(summary);
+  EXPECT_TRUE(s["suites"].contains("bimanual/bimanual_top_to_middle"));
+  EXPECT_TRUE(s["suites"]["bimanual/bimanual_top_to_middle"][0].contains("std_ms"));
+  fs::remove_all(dir);
+}
+
+TEST(BenchSmoke, BaselineLimitRunsOmplOnAPrefix) {
+  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_subset";
+  fs::remove_all(dir);
+  ASSERT_EQ(run("bench --suite pp --limit 3 --baseline-limit 1 --planners vcmp,ompl --timeout 2 --meta commit=test -o " + dir.string()), 0);
+  const auto rs = records(dir);
+  int ompl = 0;
+  for (const auto& r : rs) ompl += r.at("planner") == "ompl";
+  EXPECT_EQ(rs.size(), 4u);
+  EXPECT_EQ(ompl, 1);
+  std::ifstream in(dir / "meta.json");
+  const auto meta = nlohmann::json::parse(in);
+  EXPECT_EQ(meta.at("commit"), "test");
+  for (const char* k : {"cpu", "cores", "date", "load_average_start", "load_average_end", "ompl_delta", "ompl_range", "baseline_limit"})
+    EXPECT_TRUE(meta.contains(k)) << k;
+  fs::remove_all(dir);
+}
+
+TEST(BenchSmoke, ReproduceScriptQuickMode) {
+  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_quick";
+  fs::remove_all(dir);
+  const std::string cmd = std::string("bash ") + VCMP_SOURCE_DIR + "/tools/reproduce_benchmarks.sh --quick --vcmp " + VCMP_CLI + " --out " +
+                          dir.string() + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_TRUE(fs::exists(dir / "README.md"));
+  for (const char* run : {"plane-builtin", "maze-builtin", "pp-builtin", "bimanual"}) {
+    EXPECT_TRUE(fs::exists(dir / run / "report.md")) << run;
+    EXPECT_TRUE(fs::exists(dir / run / "meta.json")) << run;
+  }
+  fs::remove_all(dir);
+}
+
 TEST(BenchSmoke, BadOptionsExit2) {
   EXPECT_EQ(run("bench --suite nope"), 2);
   EXPECT_EQ(run("bench --problems x.json --format mcvamp-cube"), 2);
   EXPECT_EQ(run("bench --suite plane --planners vcmp,rrt"), 2);
   EXPECT_EQ(run("bench --suite plane --first 1000"), 2);
+  EXPECT_EQ(run("bench --suite bimanual --seeds 0"), 2);
+  EXPECT_EQ(run("bench --suite humanoid --robot panda"), 2);
+  EXPECT_EQ(run("bench --suite plane --meta nokey"), 2);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // A robot's configuration space for the planner: joint limits and collisions from a CollisionModel,
-// an optional constraint stack projected by cyclic damped Gauss-Newton (one step per constraint
-// in order, J^T (J J^T + lambda I)^-1 e, clamped to the joint limits, until every constraint holds).
+// an optional constraint stack projected by vcmp::project (include/vcmp/projection/project.hpp):
+// damped Gauss-Newton steps J^T (J J^T + lambda I)^-1 e clamped to the joint limits, one step per
+// constraint (a single constraint) or one step on all rows stacked (several coupled constraints).
 #pragma once
 
 #include <memory>
@@ -9,18 +10,35 @@
 
 #include "vcmp/collision/checker.hpp"
 #include "vcmp/constraint/constraint_set.hpp"
-#include "vcmp/constraint/evaluate.hpp"
 #include "vcmp/planning/space.hpp"
-#include "vcmp/projection/cholesky.hpp"
+#include "vcmp/projection/project.hpp"
 
 namespace vcmp::planning {
 
+/// Projection settings of a planning problem (`projection.*` in problem files; docs/constraints.md).
+/// Stricter than ProjectionSettings' defaults: interpolated path points must also pass the
+/// double-precision check at check_tolerance.
 struct ProjectionOptions {
   double tolerance = 1e-4;        // largest residual norm of every constraint (float projection)
   double check_tolerance = 2e-4;  // the double-precision reference accepts this much
-  int max_iterations = 50;
+  int max_iterations = 50;        // cycles / stacked steps, the final checking one included
   double damping = 1e-6;
-  double max_step = 0.5;  // longest joint-space step per iteration (divergence guard)
+  double max_step = 0.5;      // longest joint-space step per iteration (divergence guard)
+  double max_distance = 0.0;  // a lane farther than this from its seed fails (<= 0: no limit)
+
+  /// The projection settings for a constraint set: Stacked for several constraints (coupled stacks
+  /// converge in far fewer steps than cyclically), Cyclic (the same thing) for one.
+  ProjectionSettings settings(const ConstraintSet& set) const {
+    ProjectionSettings s;
+    s.method = ProjectionMethod::InnerLM;
+    s.combination = set.size() > 1 ? ProjectionCombination::Stacked : ProjectionCombination::Cyclic;
+    s.tolerance = tolerance;
+    s.max_iterations = max_iterations + 1;  // + the final checking cycle
+    s.damping = damping;
+    s.max_step = max_step;
+    s.max_distance = max_distance;
+    return s;
+  }
 };
 
 template <class V>
@@ -28,13 +46,10 @@ class RobotSpace final : public Space<V> {
  public:
   RobotSpace(std::shared_ptr<const CollisionModel> cm, std::shared_ptr<const ConstraintSet> cs, ProjectionOptions opt = {})
       : cm_(std::move(cm)), cs_(std::move(cs)), opt_(opt), cscr_(*cm_) {
-    step_.resize(dof());
     if (cs_ && cs_->empty()) cs_.reset();
     if (cs_) {
-      escr_ = std::make_unique<EvalScratch<V>>(*cs_);
-      e_.resize(cs_->max_rows());
-      J_.resize(static_cast<std::size_t>(cs_->max_rows()) * dof());
-      A_.resize(static_cast<std::size_t>(cs_->max_rows()) * cs_->max_rows());
+      settings_ = opt_.settings(*cs_);
+      pscr_ = std::make_unique<ProjectionScratch<V>>(*cs_);
     }
   }
   RobotSpace(const RobotSpace& o) : RobotSpace(o.cm_, o.cs_, o.opt_) {}
@@ -56,52 +71,11 @@ class RobotSpace final : public Space<V> {
 
   simd::Mask<V> project(V* q, bool first_lane) override {
     if (!cs_) return simd::mask_true<V>();
-    const Model& m = cm_->model();
-    const int nd = dof();
-    const V tol2(static_cast<float>(opt_.tolerance * opt_.tolerance));
-    const V lam(static_cast<float>(opt_.damping));
-    const V max_step2(static_cast<float>(opt_.max_step * opt_.max_step));
-    simd::Mask<V> done = simd::mask_false<V>();
-    for (int it = 0; it <= opt_.max_iterations; ++it) {
-      simd::Mask<V> clean = simd::mask_true<V>();
-      for (const Constraint& c : cs_->constraints()) {
-        if (!c.bodies.empty()) forward_kinematics_bodies(m, q, *escr_->kin, c.bodies);
-        evaluate(*cs_, c, q, *escr_, e_.data(), J_.data());
-        V n2(0.0f);
-        for (int r = 0; r < c.rows; ++r) n2 = simd::fma(e_[r], e_[r], n2);
-        const simd::Mask<V> ok = n2 <= tol2;
-        clean = clean && ok;
-        if (it == opt_.max_iterations) continue;
-        const simd::Mask<V> move = !(ok || done);
-        if (!simd::any(move)) continue;
-        const int k = c.rows;
-        for (int a = 0; a < k; ++a)
-          for (int b = 0; b <= a; ++b) {
-            V s = a == b ? lam : V(0.0f);
-            for (int j = 0; j < nd; ++j) s = simd::fma(J_[a * nd + j], J_[b * nd + j], s);
-            A_[a * k + b] = s;
-          }
-        solve_spd(A_.data(), e_.data(), k);
-        V len2(0.0f);
-        for (int j = 0; j < nd; ++j) {
-          V s(0.0f);
-          for (int r = 0; r < k; ++r) s = simd::fma(J_[r * nd + j], e_[r], s);
-          step_[j] = s;
-          len2 = simd::fma(s, s, len2);
-        }
-        const V scale = simd::select(len2 > max_step2, simd::sqrt(max_step2 / len2), V(1.0f));
-        for (int j = 0; j < nd; ++j) {
-          V x = q[j] - scale * step_[j];
-          const auto& d = m.dofs[j];
-          if (d.bounded) x = simd::clamp(x, V(static_cast<float>(d.lower)), V(static_cast<float>(d.upper)));
-          q[j] = simd::select(move, x, q[j]);
-        }
-      }
-      done = done || clean;
-      if (simd::all(done) || (first_lane && simd::any(done))) break;
-    }
-    return done;
+    return vcmp::project(*cs_, settings_, q, *pscr_, first_lane ? ProjectMode::FirstLane : ProjectMode::AllLanes);
   }
+  /// Settings and statistics of the last projection (null when unconstrained).
+  const ProjectionSettings& projection_settings() const { return settings_; }
+  const ProjectionScratch<V>* projection_scratch() const { return pscr_.get(); }
 
   std::string violation(const double* q) override {
     if (auto s = invalidity(q); !s.empty()) return s;
@@ -126,8 +100,8 @@ class RobotSpace final : public Space<V> {
   std::shared_ptr<const ConstraintSet> cs_;
   ProjectionOptions opt_;
   CollisionScratch<V> cscr_;
-  std::unique_ptr<EvalScratch<V>> escr_;
-  std::vector<V> e_, J_, A_, step_;
+  ProjectionSettings settings_;
+  std::unique_ptr<ProjectionScratch<V>> pscr_;
 };
 
 }  // namespace vcmp::planning

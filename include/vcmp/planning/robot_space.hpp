@@ -22,19 +22,21 @@ struct ProjectionOptions {
   double tolerance = 1e-4;        // largest residual norm of every constraint (float projection)
   double check_tolerance = 2e-4;  // the double-precision reference accepts this much
   int max_iterations = 50;        // cycles / stacked steps, the final checking one included
-  double damping = 1e-6;
-  double max_step = 0.5;      // longest joint-space step per iteration (divergence guard)
-  double max_distance = 0.0;  // a lane farther than this from its seed fails (<= 0: no limit)
+  double damping = 1e-6;          // lambda for a single constraint
+  double stacked_damping = 1e-3;  // lambda for a stacked set (float Cholesky of the larger, coupled J J^T)
+  double max_step = 0.5;          // longest joint-space step per iteration (divergence guard)
+  double max_distance = 0.0;      // a lane farther than this from its seed fails (<= 0: no limit)
 
   /// The projection settings for a constraint set: Stacked for several constraints (coupled stacks
-  /// converge in far fewer steps than cyclically), Cyclic (the same thing) for one.
+  /// converge in far fewer steps than cyclically), Cyclic (the same thing) for one. With 1e-6 the
+  /// stacked Digit projection needs about 5 steps per planner call (long tail), with 1e-3 about 3.
   ProjectionSettings settings(const ConstraintSet& set) const {
     ProjectionSettings s;
     s.method = ProjectionMethod::InnerLM;
     s.combination = set.size() > 1 ? ProjectionCombination::Stacked : ProjectionCombination::Cyclic;
     s.tolerance = tolerance;
     s.max_iterations = max_iterations + 1;  // + the final checking cycle
-    s.damping = damping;
+    s.damping = s.combination == ProjectionCombination::Stacked ? stacked_damping : damping;
     s.max_step = max_step;
     s.max_distance = max_distance;
     return s;

@@ -1,5 +1,5 @@
-// Whole-body planning: the bimanual iiwa shelf tasks, a Digit box-transport segment, the G1-free
-// humanoid parts (floating base, CoM, loops) through the problem files, the quasi-static check, and
+// Whole-body planning: the bimanual iiwa shelf tasks, Digit box-transport segments, the humanoid
+// parts (floating base, CoM, loops) through the problem files, the quasi-static check, and
 // bad input naming the constraint that stays violated.
 #include <gtest/gtest.h>
 

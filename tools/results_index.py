@@ -31,7 +31,8 @@ def main():
             s = json.load(f)
         meta = s.get("meta", {})
         machines.add(f"{meta.get('cpu', '?')}, {meta.get('cores', '?')} cores, {meta.get('lanes', '?')} lanes")
-        notes.append(f"- `{run}`: {meta.get('date', '?')}, commit {meta.get('commit', '?')}, timeout {meta.get('timeout_s', '?')} s, "
+        notes.append(f"- `{run}`: {meta.get('date', '?')}, commit {meta.get('commit', '?')}, timeout {meta.get('timeout_s', '?')} s"
+                     + (f" (OMPL {meta['ompl_timeout_s']} s)" if "ompl_timeout_s" in meta else "") + ", "
                      f"load average {meta.get('load_average_start', '?')} -> {meta.get('load_average_end', '?')}"
                      + (f", OMPL delta {meta['ompl_delta']} range {meta['ompl_range']}" if "ompl_delta" in meta else "")
                      + (f"; {meta['baseline_limit']}" if "baseline_limit" in meta else ""))

@@ -119,20 +119,30 @@ inline void set_lane(V& v, int i, Scalar<V> s) {
 }
 
 // ---- arithmetic -------------------------------------------------------------------------
+// xsimd 8 has no AVX-512 fma/fnma kernels (its generic ones rely on contraction, and fnma
+// negates first), so 16 lanes use the intrinsics.
 template <class V>
 inline V fma(const V& a, const V& b, const V& c) {
-  if constexpr (is_scalar<V>)
+  if constexpr (is_scalar<V>) {
     return std::fma(a, b, c);
-  else
+  } else {
+#if defined(__AVX512F__)
+    if constexpr (width<V> == 16) return V(_mm512_fmadd_ps(a, b, c));
+#endif
     return xsimd::fma(a, b, c);
+  }
 }
 /// c - a*b
 template <class V>
 inline V fnma(const V& a, const V& b, const V& c) {
-  if constexpr (is_scalar<V>)
+  if constexpr (is_scalar<V>) {
     return std::fma(-a, b, c);
-  else
+  } else {
+#if defined(__AVX512F__)
+    if constexpr (width<V> == 16) return V(_mm512_fnmadd_ps(a, b, c));
+#endif
     return xsimd::fnma(a, b, c);
+  }
 }
 template <class V>
 inline V sqrt(const V& a) {
@@ -166,12 +176,82 @@ template <class V>
 inline V clamp(const V& a, const V& lo, const V& hi) {
   return min(max(a, lo), hi);
 }
+namespace detail {
+/// sin and cos of k * pi / 2 for integral k (lane-wise table look-up of k mod 4).
 template <class V>
-inline std::pair<V, V> sincos(const V& a) {
+inline std::pair<V, V> quarter_turns(const V& k) {
+  if constexpr (is_scalar<V>) {
+    static constexpr float table[5] = {0, 1, 0, -1, 0};
+    const int i = static_cast<int>(k) & 3;
+    return {table[i], table[i + 1]};
+  } else if constexpr (width<V> == 16) {
+#if defined(__AVX512F__)
+    const __m512i i = _mm512_maskz_cvttps_epi32(0xffff, k);  // maskz: GCC 12 warns on the unmasked form's undefined source
+    const __m512 s = _mm512_setr_ps(0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1);
+    const __m512 c = _mm512_setr_ps(1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0);
+    return {V(_mm512_maskz_permutexvar_ps(0xffff, i, s)), V(_mm512_maskz_permutexvar_ps(0xffff, i, c))};
+#endif
+  } else {
+#if defined(__AVX2__)
+    const __m256i i = _mm256_cvttps_epi32(k);
+    const __m256 s = _mm256_setr_ps(0, 1, 0, -1, 0, 1, 0, -1);
+    const __m256 c = _mm256_setr_ps(1, 0, -1, 0, 1, 0, -1, 0);
+    return {V(_mm256_permutevar8x32_ps(s, i)), V(_mm256_permutevar8x32_ps(c, i))};
+#endif
+  }
+}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push  // GCC 12 false positives on the undefined sources of AVX-512 intrinsics
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
+template <class V>
+[[gnu::noinline]] std::pair<V, V> sincos_general(const V& a) {
   if constexpr (is_scalar<V>)
     return {std::sin(a), std::cos(a)};
   else
     return xsimd::sincos(a);
+}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+}  // namespace detail
+
+/// Largest |angle| (radians) for which float sincos takes the short path.
+inline constexpr float sincos_short_range = 8192;
+
+/// sin and cos. Float lanes: for |a| <= sincos_short_range, a = k pi/2 + r with |r| <= pi/4 and
+/// minimax polynomials in r (about 1e-7 absolute error); otherwise (or NaN) xsimd's general
+/// version. double (the reference) uses std::sin / std::cos.
+template <class V>
+inline std::pair<V, V> sincos(const V& a) {
+  if constexpr (std::is_same_v<V, double>) {
+    return {std::sin(a), std::cos(a)};
+  } else {
+    if constexpr (is_scalar<V>) {
+      if (!(std::abs(a) <= sincos_short_range)) return detail::sincos_general(a);
+    } else {
+      if (!xsimd::all((a <= V(sincos_short_range)) && (a >= V(-sincos_short_range)))) return detail::sincos_general(a);
+    }
+    V k = a * V(0.636619747f);  // 2 / pi
+    if constexpr (is_scalar<V>) {
+      k = std::nearbyint(k);
+    } else {
+#if defined(__AVX512F__)
+      if constexpr (width<V> == 16)
+        k = V(_mm512_maskz_roundscale_ps(0xffff, k, _MM_FROUND_TO_NEAREST_INT));
+      else
+#endif
+        k = xsimd::nearbyint(k);
+    }
+    V r = fnma(k, V(1.57079637f), a);  // pi/2 in two parts (Cody-Waite)
+    r = fnma(k, V(-4.37113883e-8f), r);
+    const V u = r * r;
+    const V sr = fma(r * u, fma(fma(V(-1.95828557e-4f), u, V(8.33272468e-3f)), u, V(-0.166666642f)), r);
+    const V cr = fma(u * u, fma(fma(V(2.45428964e-5f), u, V(-1.38882792e-3f)), u, V(0.0416666642f)), fnma(V(0.5f), u, V(1)));
+    const auto [sk, ck] = detail::quarter_turns(k);
+    return {fma(sk, cr, ck * sr), fnma(sk, sr, ck * cr)};
+  }
 }
 template <class V>
 inline V atan2(const V& y, const V& x) {

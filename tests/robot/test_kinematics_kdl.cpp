@@ -81,6 +81,7 @@ struct Expected {
 
 struct Errors {
   double pos = 0, rot = 0, jac = 0, sphere = 0;
+  double fused = 0;  // forward_kinematics_spheres against the two-pass result
 };
 
 Expected expected(const Robot& r, const KdlReference& ref, const std::vector<UrdfSphere>& spheres, const std::vector<double>& q) {
@@ -122,12 +123,25 @@ void compare(const Robot& r, const std::vector<std::vector<double>>& qs, std::si
   const Model& m = r.model;
   const int nd = m.dof_count();
   const int b = base_index(m);
-  KinematicsData<V> d(m);
+  KinematicsData<V> d(m), fused(m);
   std::vector<V> J(6 * nd);
   for (std::size_t start = first; start < first + kChunk; start += simd::width<V>) {
     const std::vector<V> q = pack<V>(qs, start);
     forward_kinematics(m, q.data(), d);
     sphere_centres(m, d);
+    forward_kinematics_spheres(m, q.data(), fused);  // one pass: must give the same numbers
+    for (int b = 0; b < m.body_count(); ++b)
+      for (int l = 0; l < simd::width<V>; ++l)
+        for (int i = 0; i < 12; ++i) {
+          const auto& x = i < 9 ? d.body_pose[b].r[i] : d.body_pose[b].p[i - 9];
+          const auto& y = i < 9 ? fused.body_pose[b].r[i] : fused.body_pose[b].p[i - 9];
+          err.fused = std::max(err.fused, static_cast<double>(std::abs(simd::lane(x, l) - simd::lane(y, l))));
+        }
+    for (int k = 0; k < m.sphere_count(); ++k)
+      for (int l = 0; l < simd::width<V>; ++l)
+        err.fused = std::max({err.fused, static_cast<double>(std::abs(simd::lane(d.sx[k], l) - simd::lane(fused.sx[k], l))),
+                              static_cast<double>(std::abs(simd::lane(d.sy[k], l) - simd::lane(fused.sy[k], l))),
+                              static_cast<double>(std::abs(simd::lane(d.sz[k], l) - simd::lane(fused.sz[k], l)))});
     for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) {
       const Transform<V> t = frame_pose(m, d, f);
       frame_jacobian(m, d, f, J.data());
@@ -199,6 +213,7 @@ TEST_P(KdlTest, PosesJacobiansAndSpheresMatchKdlAtEveryLaneWidth) {
     EXPECT_LT(e.rot, tol) << name;
     EXPECT_LT(e.jac, tol) << name;
     EXPECT_LT(e.sphere, tol) << name;
+    EXPECT_EQ(e.fused, 0.0) << name << ": forward_kinematics_spheres differs from forward_kinematics + sphere_centres";
   }
 }
 

@@ -12,27 +12,46 @@
 
 namespace vcmp {
 
-/// Per-thread scratch for kinematics of one batch (Pinocchio-style Data), with the model's
-/// constants converted once to the lane scalar type (so the kernels broadcast them from memory).
+#if defined(__GNUC__)
+#define VCMP_INLINE inline __attribute__((always_inline))
+#else
+#define VCMP_INLINE inline
+#endif
+
+/// Per-thread scratch for kinematics of one batch (Pinocchio-style Data), with the model compiled
+/// once for the kernels: constants in the lane scalar type (broadcast from memory), and structure
+/// found once. Most joint origins rotate by multiples of 90 degrees (a column permutation with
+/// signs), most offsets and sphere centres have zero coordinates, and the root's pose is constant.
+/// Entries within the lane precision of 0 or +-1 are snapped (for float, |error| < 1e-7 against
+/// float's 6e-8 resolution; exact for double).
 template <class V>
 struct KinematicsData {
   using S = simd::Scalar<V>;
   std::vector<Transform<V>> body_pose;  // world pose of each body
   std::vector<V> sx, sy, sz;            // world centres of every collision sphere
   std::vector<Vec3<V>> moment;          // scratch for com_jacobian
-  std::vector<S> origin;                // 12 per body: r[9], p[3] of Body::origin
-  std::vector<S> centre;                // 3 per sphere: Sphere::centre
-  struct Run {
-    int body, begin, end;  // consecutive spheres [begin, end) on one body
+
+  struct Step {       // one body
+    int parent = -1;  // -1: the joint origin is relative to the world (root, or child of a root at the origin)
+    int dof = -1;     // -1: no joint
+    JointType type = JointType::Root;
+    bool constant = false;      // pose independent of q (the root): computed here, once
+    bool scaled = false;        // joint value = multiplier * q + offset (mimic)
+    std::int8_t src[3]{};       // column j of the origin rotation is +-unit vector src[j], or -1 (general)
+    std::uint8_t negative = 0;  // bit j: that column is the negative unit vector
+    std::uint8_t p_mask = 0;    // bit k: origin translation coordinate k is non-zero
+    S multiplier = 1, offset = 0;
+    int segment_begin = 0, segment_end = 0;  // its sphere segments
   };
-  std::vector<Run> runs;
-  bool identity_root = false;  // body 0 is a fixed root at the world origin
-  // Structure of the constants, found once: most joint origins rotate by multiples of 90 degrees
-  // and most offsets have zero coordinates. Entries within the lane precision of 0 or +-1 are
-  // snapped (for float, |error| < 1e-7 relative to float's 6e-8 resolution; exact for double).
-  std::vector<std::int8_t> column_source;  // 3 per body: the one row k with b.r[3k+j] = +-1, or -1 (general)
-  std::vector<std::uint8_t> p_mask;        // per body: bit k set if origin p[k] != 0
-  std::vector<std::uint8_t> c_mask;        // per sphere: bit k set if centre[k] != 0
+  struct Segment {  // spheres [begin, end) of the program order, on one body, with one zero pattern
+    int mask, begin, end;
+  };
+  std::vector<Step> steps;
+  std::vector<Segment> segments;
+  std::vector<S> origin;    // 12 per body: r[9], p[3] of Body::origin
+  std::vector<S> centre;    // 3 per sphere, program order
+  std::vector<int> sphere;  // program order -> Model sphere index
+  std::vector<int> moving;  // the bodies forward_kinematics updates (not constant), in order
 
   explicit KinematicsData(const Model& m)
       : body_pose(m.bodies.size()), sx(m.spheres.size()), sy(m.spheres.size()), sz(m.spheres.size()), moment(m.bodies.size()) {
@@ -42,100 +61,229 @@ struct KinematicsData {
       if (std::abs(std::abs(v) - 1) <= snap) return v > 0 ? S(1) : S(-1);
       return static_cast<S>(v);
     };
-    for (const Body& b : m.bodies) {
+    const Transformd id = Transformd::identity();
+    std::vector<std::vector<int>> spheres_of(m.bodies.size());
+    for (int i = 0; i < m.sphere_count(); ++i) spheres_of[m.spheres[i].body].push_back(i);
+    for (int b = 0; b < m.body_count(); ++b) {
+      const Body& body = m.bodies[b];
       const std::size_t at = origin.size();
-      for (double v : b.origin.r) origin.push_back(snapped(v));
-      std::uint8_t pm = 0;
+      for (double v : body.origin.r) origin.push_back(snapped(v));
+      Step st;
       for (int k = 0; k < 3; ++k) {
-        origin.push_back(snapped(b.origin.p[k]));
-        if (origin.back() != S(0)) pm |= 1u << k;
+        origin.push_back(snapped(body.origin.p[k]));
+        if (origin.back() != S(0)) st.p_mask |= 1u << k;
       }
-      p_mask.push_back(pm);
       for (int j = 0; j < 3; ++j) {
         int src = -1, count = 0;
         for (int k = 0; k < 3; ++k)
           if (origin[at + 3 * k + j] != S(0)) ++count, src = k;
         const bool unit = count == 1 && std::abs(origin[at + 3 * src + j]) == S(1);
-        column_source.push_back(static_cast<std::int8_t>(unit ? src : -1));
+        st.src[j] = static_cast<std::int8_t>(unit ? src : -1);
+        if (unit && origin[at + 3 * src + j] < S(0)) st.negative |= 1u << j;
       }
+      st.type = body.type;
+      st.dof = body.type == JointType::Root ? -1 : body.dof;
+      st.scaled = body.multiplier != 1.0 || body.offset != 0.0;
+      st.multiplier = static_cast<S>(body.multiplier);
+      st.offset = static_cast<S>(body.offset);
+      st.parent = body.parent;
+      if (st.parent >= 0) {
+        const Body& p = m.bodies[st.parent];
+        if (p.type == JointType::Root && p.parent < 0 && p.origin.r == id.r && p.origin.p == id.p) st.parent = -1;
+      }
+      st.constant = body.type == JointType::Root && (st.parent < 0 || steps[st.parent].constant);
+      // Its spheres grouped by zero pattern (the program order); results go to the model's index.
+      st.segment_begin = static_cast<int>(segments.size());
+      for (int mask = 0; mask < 8; ++mask) {
+        const int begin = static_cast<int>(sphere.size());
+        for (int i : spheres_of[b]) {
+          const Vec3d& c = m.spheres[i].centre;
+          const S x = snapped(c.x), y = snapped(c.y), z = snapped(c.z);
+          if (((x != S(0)) | (y != S(0)) << 1 | (z != S(0)) << 2) != mask) continue;
+          centre.insert(centre.end(), {x, y, z});
+          sphere.push_back(i);
+        }
+        if (static_cast<int>(sphere.size()) > begin) segments.push_back({mask, begin, static_cast<int>(sphere.size())});
+      }
+      st.segment_end = static_cast<int>(segments.size());
+      steps.push_back(st);
+      if (!st.constant) moving.push_back(b);
     }
-    for (int i = 0; i < m.sphere_count(); ++i) {
-      const Sphere& sp = m.spheres[i];
-      centre.insert(centre.end(), {snapped(sp.centre.x), snapped(sp.centre.y), snapped(sp.centre.z)});
-      c_mask.push_back(
-          static_cast<std::uint8_t>((centre[3 * i] != S(0)) | (centre[3 * i + 1] != S(0)) << 1 | (centre[3 * i + 2] != S(0)) << 2));
-      if (runs.empty() || runs.back().body != sp.body)
-        runs.push_back({sp.body, i, i + 1});
-      else
-        runs.back().end = i + 1;
-    }
-    if (!m.bodies.empty()) {
-      const Transformd id = Transformd::identity();
-      const Body& root = m.bodies[0];
-      identity_root = root.type == JointType::Root && root.parent < 0 && root.origin.r == id.r && root.origin.p == id.p;
+    // Constant poses and their sphere centres, once.
+    for (int b = 0; b < m.body_count(); ++b) {
+      if (!steps[b].constant) continue;
+      Transform<V>& t = body_pose[b];
+      const S* o = &origin[12 * b];
+      const int parent = steps[b].parent;
+      Transform<V> local;
+      for (int i = 0; i < 9; ++i) local.r[i] = V(o[i]);
+      for (int i = 0; i < 3; ++i) local.p[i] = V(o[9 + i]);
+      t = parent < 0 ? local : compose(body_pose[parent], local);
+      for (int g = steps[b].segment_begin; g < steps[b].segment_end; ++g)
+        for (int s = segments[g].begin; s < segments[g].end; ++s) {
+          const Vec3<V> c = apply(t, Vec3<V>{V(centre[3 * s]), V(centre[3 * s + 1]), V(centre[3 * s + 2])});
+          sx[sphere[s]] = c.x;
+          sy[sphere[s]] = c.y;
+          sz[sphere[s]] = c.z;
+        }
     }
   }
 };
 
-/// a * b with b given as 12 scalars (r[9] row-major, p[3]).
-template <class V>
-inline Transform<V> compose_scalars(const Transform<V>& a, const simd::Scalar<V>* b) {
-  Transform<V> o;
-  for (int i = 0; i < 3; ++i) {
-    const V a0 = a.r[3 * i], a1 = a.r[3 * i + 1], a2 = a.r[3 * i + 2];
-    for (int j = 0; j < 3; ++j) o.r[3 * i + j] = simd::fma(a0, V(b[j]), simd::fma(a1, V(b[3 + j]), a2 * V(b[6 + j])));
-    o.p[i] = simd::fma(a0, V(b[9]), simd::fma(a1, V(b[10]), simd::fma(a2, V(b[11]), a.p[i])));
+namespace detail {
+
+/// Sphere centres of one segment: c = R x + p with only the coordinates of x in Mask.
+template <int Mask, class V>
+VCMP_INLINE void place_segment(const V (&r)[9], const V (&p)[3], const simd::Scalar<V>* c, const int* index, int n, V* sx, V* sy, V* sz) {
+  for (int s = 0; s < n; ++s, c += 3) {
+    V x = p[0], y = p[1], z = p[2];
+    if constexpr ((Mask & 1) != 0) x = simd::fma(r[0], V(c[0]), x), y = simd::fma(r[3], V(c[0]), y), z = simd::fma(r[6], V(c[0]), z);
+    if constexpr ((Mask & 2) != 0) x = simd::fma(r[1], V(c[1]), x), y = simd::fma(r[4], V(c[1]), y), z = simd::fma(r[7], V(c[1]), z);
+    if constexpr ((Mask & 4) != 0) x = simd::fma(r[2], V(c[2]), x), y = simd::fma(r[5], V(c[2]), y), z = simd::fma(r[8], V(c[2]), z);
+    const int k = index[s];
+    sx[k] = x;
+    sy[k] = y;
+    sz[k] = z;
   }
-  return o;
 }
+
+/// World centres of the spheres of body b, whose pose is (r, p).
+template <class V>
+VCMP_INLINE void place_spheres(KinematicsData<V>& d, int b, const V (&r)[9], const V (&p)[3]) {
+  const auto& st = d.steps[b];
+  V *x = d.sx.data(), *y = d.sy.data(), *z = d.sz.data();
+  for (int g = st.segment_begin; g < st.segment_end; ++g) {
+    const auto& seg = d.segments[g];
+    const simd::Scalar<V>* c = &d.centre[3 * seg.begin];
+    const int* index = &d.sphere[seg.begin];
+    const int n = seg.end - seg.begin;
+    switch (seg.mask) {
+      case 0:
+        place_segment<0>(r, p, c, index, n, x, y, z);
+        break;
+      case 1:
+        place_segment<1>(r, p, c, index, n, x, y, z);
+        break;
+      case 2:
+        place_segment<2>(r, p, c, index, n, x, y, z);
+        break;
+      case 3:
+        place_segment<3>(r, p, c, index, n, x, y, z);
+        break;
+      case 4:
+        place_segment<4>(r, p, c, index, n, x, y, z);
+        break;
+      case 5:
+        place_segment<5>(r, p, c, index, n, x, y, z);
+        break;
+      case 6:
+        place_segment<6>(r, p, c, index, n, x, y, z);
+        break;
+      default:
+        place_segment<7>(r, p, c, index, n, x, y, z);
+        break;
+    }
+  }
+}
+
+/// Column J of (parent rotation a) * (origin rotation o).
+template <int J, class V, class Step>
+VCMP_INLINE void origin_column(const Step& st, const V* a, const simd::Scalar<V>* o, bool rotate, V (&r)[9]) {
+  const int k = st.src[J];
+  if (k >= 0) {  // +-column k of a; revolute joints fold the sign of columns 0 and 1 into (c, s)
+    const V x = a[k], y = a[3 + k], z = a[6 + k];
+    if ((st.negative >> J & 1u) && !(rotate && J < 2))
+      r[J] = -x, r[3 + J] = -y, r[6 + J] = -z;
+    else
+      r[J] = x, r[3 + J] = y, r[6 + J] = z;
+  } else {
+    for (int i = 0; i < 3; ++i)
+      r[3 * i + J] = simd::fma(a[3 * i], V(o[J]), simd::fma(a[3 * i + 1], V(o[3 + J]), a[3 * i + 2] * V(o[6 + J])));
+  }
+}
+
+/// World pose (r, p) of a non-constant body b from its parent's stored pose and q.
+template <class V>
+VCMP_INLINE void body_pose(const V* q, KinematicsData<V>& d, int b, V (&r)[9], V (&p)[3]) {
+  using S = simd::Scalar<V>;
+  const auto& st = d.steps[b];
+  const S* o = &d.origin[12 * b];
+  if (st.parent < 0) {  // parent at the world origin
+    for (int i = 0; i < 9; ++i) r[i] = V(o[i]);
+    for (int i = 0; i < 3; ++i) p[i] = V(o[9 + i]);
+  } else {
+    const V* a = d.body_pose[st.parent].r.data();  // read in place (columns are picked at run time)
+    for (int i = 0; i < 3; ++i) p[i] = d.body_pose[st.parent].p[i];
+    for (int k = 0; k < 3; ++k)
+      if (st.p_mask >> k & 1u)
+        for (int i = 0; i < 3; ++i) p[i] = simd::fma(a[3 * i + k], V(o[9 + k]), p[i]);
+    const bool rotate = st.type == JointType::Revolute;
+    origin_column<0>(st, a, o, rotate, r);
+    origin_column<1>(st, a, o, rotate, r);
+    origin_column<2>(st, a, o, rotate, r);
+  }
+  if (st.type == JointType::Root) return;
+  V value = q[st.dof];
+  if (st.scaled) value = simd::fma(V(st.multiplier), value, V(st.offset));
+  if (st.type == JointType::Revolute) {
+    const auto [s, c] = simd::sincos(value);
+    // Columns 0 and 1 turn by the joint angle; signs of permuted parent columns fold into c, s.
+    V c0 = c, s0 = s, c1 = c, s1 = s;
+    if (st.parent >= 0) {
+      if ((st.negative & 1u) && st.src[0] >= 0) c0 = -c, s0 = -s;
+      if ((st.negative & 2u) && st.src[1] >= 0) c1 = -c, s1 = -s;
+    }
+    for (int i = 0; i < 3; ++i) {
+      const V x = r[3 * i], y = r[3 * i + 1];
+      r[3 * i] = simd::fma(x, c0, y * s1);
+      r[3 * i + 1] = simd::fnma(x, s0, y * c1);
+    }
+  } else {
+    for (int i = 0; i < 3; ++i) p[i] = simd::fma(r[3 * i + 2], value, p[i]);
+  }
+}
+
+template <class V>
+VCMP_INLINE void store_pose(KinematicsData<V>& d, int b, const V (&r)[9], const V (&p)[3]) {
+  Transform<V>& t = d.body_pose[b];
+  for (int i = 0; i < 9; ++i) t.r[i] = r[i];
+  for (int i = 0; i < 3; ++i) t.p[i] = p[i];
+}
+
+}  // namespace detail
 
 /// World pose of body b from its parent's (already computed) pose.
 template <class V>
 inline void update_body_pose(const Model& m, const V* q, KinematicsData<V>& d, int b) {
-  const Body& body = m.bodies[b];
-  const simd::Scalar<V>* o = &d.origin[12 * b];
-  Transform<V> t;
-  if (body.parent < 0 || (body.parent == 0 && d.identity_root)) {  // parent at the world origin
-    for (int i = 0; i < 9; ++i) t.r[i] = V(o[i]);
-    for (int i = 0; i < 3; ++i) t.p[i] = V(o[9 + i]);
-  } else {
-    const Transform<V>& a = d.body_pose[body.parent];
-    const std::int8_t* src = &d.column_source[3 * b];
-    for (int j = 0; j < 3; ++j) {
-      if (src[j] >= 0) {  // column j of the product is +-column src of a
-        const V sign(o[3 * src[j] + j]);
-        for (int i = 0; i < 3; ++i) t.r[3 * i + j] = a.r[3 * i + src[j]] * sign;
-      } else {
-        for (int i = 0; i < 3; ++i)
-          t.r[3 * i + j] = simd::fma(a.r[3 * i], V(o[j]), simd::fma(a.r[3 * i + 1], V(o[3 + j]), a.r[3 * i + 2] * V(o[6 + j])));
-      }
-    }
-    t.p = a.p;
-    for (int k = 0; k < 3; ++k)
-      if (d.p_mask[b] >> k & 1u)
-        for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(a.r[3 * i + k], V(o[9 + k]), t.p[i]);
-  }
-  if (body.type != JointType::Root) {
-    V value = q[body.dof];
-    if (body.multiplier != 1.0 || body.offset != 0.0) value = simd::fma(lift<V>(body.multiplier), value, lift<V>(body.offset));
-    if (body.type == JointType::Revolute) {
-      const auto [s, c] = simd::sincos(value);
-      for (int i = 0; i < 3; ++i) {
-        const V x = t.r[3 * i], y = t.r[3 * i + 1];
-        t.r[3 * i] = simd::fma(x, c, y * s);
-        t.r[3 * i + 1] = simd::fnma(x, s, y * c);
-      }
-    } else {
-      for (int i = 0; i < 3; ++i) t.p[i] = simd::fma(t.r[3 * i + 2], value, t.p[i]);
-    }
-  }
-  d.body_pose[b] = t;
+  (void)m;
+  if (d.steps[b].constant) return;
+  V r[9], p[3];
+  detail::body_pose(q, d, b, r, p);
+  detail::store_pose(d, b, r, p);
 }
 
 /// World poses of all bodies.
 template <class V>
 void forward_kinematics(const Model& m, const V* q, KinematicsData<V>& d) {
-  for (int b = 0; b < m.body_count(); ++b) update_body_pose(m, q, d, b);
+  (void)m;
+  for (const int b : d.moving) {
+    V r[9], p[3];
+    detail::body_pose(q, d, b, r, p);
+    detail::store_pose(d, b, r, p);
+  }
+}
+
+/// World poses of all bodies and the world centres of all collision spheres, each body's spheres
+/// placed while its pose is in registers (faster than forward_kinematics then sphere_centres).
+template <class V>
+void forward_kinematics_spheres(const Model& m, const V* q, KinematicsData<V>& d) {
+  (void)m;
+  for (const int b : d.moving) {
+    V r[9], p[3];
+    detail::body_pose(q, d, b, r, p);
+    detail::store_pose(d, b, r, p);
+    detail::place_spheres(d, b, r, p);
+  }
 }
 
 /// World poses of the listed bodies only (topological order, every needed ancestor listed).
@@ -148,23 +296,12 @@ void forward_kinematics_bodies(const Model& m, const V* q, KinematicsData<V>& d,
 template <class V>
 void sphere_centres(const Model& m, KinematicsData<V>& d) {
   (void)m;
-  for (const auto& run : d.runs) {
-    const Transform<V> t = d.body_pose[run.body];  // kept in registers across the run
-    for (int s = run.begin; s < run.end; ++s) {
-      const simd::Scalar<V>* c = &d.centre[3 * s];
-      V x = t.p[0], y = t.p[1], z = t.p[2];
-      const unsigned mask = d.c_mask[s];
-      for (int k = 0; k < 3; ++k)
-        if (mask >> k & 1u) {
-          const V w(c[k]);
-          x = simd::fma(t.r[k], w, x);
-          y = simd::fma(t.r[3 + k], w, y);
-          z = simd::fma(t.r[6 + k], w, z);
-        }
-      d.sx[s] = x;
-      d.sy[s] = y;
-      d.sz[s] = z;
-    }
+  for (const int b : d.moving) {
+    const Transform<V>& t = d.body_pose[b];
+    V r[9], p[3];
+    for (int i = 0; i < 9; ++i) r[i] = t.r[i];
+    for (int i = 0; i < 3; ++i) p[i] = t.p[i];
+    detail::place_spheres(d, b, r, p);
   }
 }
 

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "example_files.hpp"
 #include "vcmp/io/problem.hpp"
 #include "vcmp/robot/kinematics.hpp"
 #include "vcmp/whole_body/quasi_static.hpp"
@@ -18,12 +19,8 @@ using json = nlohmann::json;
 
 namespace {
 
-const std::string kDir = std::string(VCMP_SOURCE_DIR) + "/examples/whole_body/";
-
-json read(const std::string& name) {
-  std::ifstream f(kDir + name);
-  return json::parse(f);
-}
+using test::kDir;
+using test::read;
 
 struct CliRun {
   int status;

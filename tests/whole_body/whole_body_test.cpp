@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "example_files.hpp"
 #include "vcmp/io/problem.hpp"
 #include "vcmp/io/robot_loader.hpp"
 #include "vcmp/robot/kinematics.hpp"
@@ -19,12 +20,8 @@ using json = nlohmann::json;
 
 namespace {
 
-const std::string kDir = std::string(VCMP_SOURCE_DIR) + "/examples/whole_body/";
-
-json read(const std::string& name) {
-  std::ifstream f(kDir + name);
-  return json::parse(f);
-}
+using test::kDir;
+using test::read;
 
 Problem load(const json& j, const std::vector<std::string>& overrides = {}) {
   return load_problem_string(j.dump(), "test.json", kDir, overrides);

@@ -29,7 +29,7 @@ def run_cell(args, suite, delta, rng, tmp):
     if name in ("bimanual", "humanoid"):
         cmd += ["--seeds", str(args.seeds)]
     else:
-        cmd += ["--limit", str(args.limit)]
+        cmd += ["--first", str(args.first), "--limit", str(args.limit)]
     env = dict(os.environ, VCMP_TOOLS_DIR="/nonexistent")  # no per-cell report
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     with open(os.path.join(out, "results.jsonl")) as f:
@@ -53,7 +53,8 @@ def main():
                     help="comma-separated; NAME+ko: with --keep-orientation")
     ap.add_argument("--deltas", default="0.05,0.1,0.2")
     ap.add_argument("--ranges", default="0.5,1,2")
-    ap.add_argument("--limit", type=int, default=10, help="first N problems of each Panda suite")
+    ap.add_argument("--limit", type=int, default=10, help="N problems of each Panda suite")
+    ap.add_argument("--first", type=int, default=0, help="index of the first problem (the files are ordered by bin)")
     ap.add_argument("--seeds", type=int, default=3, help="whole-body suites: seeds per task")
     ap.add_argument("--timeout", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=1)
@@ -86,6 +87,7 @@ def main():
                 note = "no cell solved any problem; the reference setting (delta 0.1, range 1) is kept"
             data[suite] = {"cells": cells, "chosen": {"delta": best["delta"], "range": best["range"]}, "note": note,
                            "limit": args.seeds if suite in ("bimanual", "humanoid") else args.limit,
+                           "first": 0 if suite in ("bimanual", "humanoid") else args.first,
                            "timeout_s": args.timeout, "load_average_start": load}
             with open(path, "w") as f:
                 json.dump(data, f, indent=2)
@@ -99,7 +101,8 @@ def main():
         if best == 0 and not d.get("note"):
             d["chosen"] = {"delta": 0.1, "range": 1.0}
             d["note"] = "no cell solved any problem; the reference setting (delta 0.1, range 1) is kept"
-        what = f"first {d['limit']} seeds of each task" if suite in ("bimanual", "humanoid") else f"first {d['limit']} problems"
+        what = (f"first {d['limit']} seeds of each task" if suite in ("bimanual", "humanoid")
+                else f"problems {d.get('first', 0)} to {d.get('first', 0) + d['limit'] - 1}")
         lines += [f"## {suite} ({what}, timeout {d['timeout_s']} s, load average {d['load_average_start']})", "",
                   "| delta | range | valid | invalid paths | median ms | mean ms | total s |", "|---|---|---|---|---|---|---|"]
         for c in d["cells"]:

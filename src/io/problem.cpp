@@ -96,13 +96,6 @@ std::array<double, 6> bounds6(const Node& n) {
   const auto v = n.numbers(6);
   return {v[0], v[1], v[2], v[3], v[4], v[5]};
 }
-/// {"position": [3], "orientation_wxyz": [4]} (both optional: identity).
-Transformd pose(const Node& n) {
-  n.object({"position", "orientation_wxyz"});
-  const Vec3d p = n.has("position") ? vec3(n["position"]) : Vec3d{0, 0, 0};
-  const auto q = n.has("orientation_wxyz") ? quat(n["orientation_wxyz"]) : std::array<double, 4>{1, 0, 0, 0};
-  return from_quaternion_xyz(q, p);
-}
 /// [qw, qx, qy, qz, x, y, z] as in the McVAMP files.
 Transformd pose7(const Node& n) {
   const auto v = n.numbers(7);

@@ -199,5 +199,28 @@ TEST(Cholesky, MatchesEigenAllSizes) {
   }
 }
 
+// A float clamped to a joint limit must be inside the double-precision limit (limits are rounded
+// inward to the lane scalar): q is pulled beyond +-120 degrees, whose floats lie outside the doubles.
+TEST(Projection, ClampedFloatStaysInsideDoubleLimits) {
+  const double lo = -2.0943951023931953, hi = 2.0943951023931953;
+  ASSERT_LT(static_cast<double>(static_cast<float>(lo)), lo);  // the case this guards
+  for (const float target : {-3.0f, 3.0f}) {
+    ConstraintSet set(1);
+    set.set_limits({lo}, {hi});
+    set.add_user("pull", 1, [target](const auto* q, auto* f, auto* J) {
+      using T = std::remove_cvref_t<decltype(q[0])>;
+      f[0] = q[0] - T(target);
+      J[0] = T(1.0f);
+    });
+    ProjectionSettings st;
+    st.max_iterations = 5;
+    ProjectionScratch<float> s(set);
+    float q = 0.0f;
+    EXPECT_FALSE(project(set, st, &q, s));
+    EXPECT_GE(static_cast<double>(q), lo);
+    EXPECT_LE(static_cast<double>(q), hi);
+  }
+}
+
 }  // namespace
 }  // namespace vcmp

@@ -5,7 +5,8 @@
 //   OuterLM:          dq = (J^T J + damping I)^-1 J^T e      (n x n Cholesky)
 //   GradientDescent:  dq = J^T e
 // then q -= rate * dq, with the step norm capped at max_step, and q clamped to the set's joint
-// limits after every step (unbounded coordinates are left alone). Cyclic mode takes one step per
+// limits after every step (unbounded coordinates are left alone; limits rounded inward to the lane
+// scalar, so a clamped float is inside the double-precision limits too). Cyclic mode takes one step per
 // violated constraint in the set's order; a lane has converged once a whole cycle finds every
 // constraint within tolerance (so no step was taken and every residual was measured at the final q).
 // Stacked mode takes one step on all rows together. A lane fails when it travels farther than
@@ -48,6 +49,7 @@ class ProjectionScratch {
   EvalScratch<V> eval;
   std::vector<V> e, J, A, b, dq, seed;
   std::vector<int> union_bodies;
+  std::vector<simd::Scalar<V>> lower, upper;  // joint limits in the lane scalar, rounded inward
   // Statistics of the last project() call.
   int iterations = 0;                 // cycles run
   std::uint32_t diverged = 0;         // lanes stopped by the distance guard (bit i = lane i)

@@ -3,9 +3,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 namespace vcmp {
+
+namespace detail {
+/// A limit in the lane scalar, rounded toward the inside of the range (a float clamped to the limit
+/// must not lie outside it in double precision).
+template <class S>
+S inward(double limit, bool upper) {
+  S v = static_cast<S>(limit);
+  if (!upper && static_cast<double>(v) < limit) v = std::nextafter(v, std::numeric_limits<S>::infinity());
+  if (upper && static_cast<double>(v) > limit) v = std::nextafter(v, -std::numeric_limits<S>::infinity());
+  return v;
+}
+
+}  // namespace detail
 
 template <class V>
 ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
@@ -22,6 +36,10 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   for (const auto& c : set.constraints()) u.insert(c.bodies.begin(), c.bodies.end());
   union_bodies.assign(u.begin(), u.end());
   lane_residual.assign(simd::width<V>, 0.0);
+  for (int c = 0; c < nd; ++c) {
+    lower.push_back(detail::inward<simd::Scalar<V>>(set.lower_limits()[c], false));
+    upper.push_back(detail::inward<simd::Scalar<V>>(set.upper_limits()[c], true));
+  }
 }
 
 namespace detail {
@@ -103,8 +121,8 @@ void apply_step(const ConstraintSet& set, const ProjectionSettings& st, const si
   const auto& hi = set.upper_limits();
   for (int c = 0; c < n; ++c) {
     V v = simd::fnma(scale, dq[c], q[c]);
-    if (std::isfinite(lo[c])) v = simd::max(v, lift<V>(lo[c]));
-    if (std::isfinite(hi[c])) v = simd::min(v, lift<V>(hi[c]));
+    if (std::isfinite(lo[c])) v = simd::max(v, V(s.lower[c]));
+    if (std::isfinite(hi[c])) v = simd::min(v, V(s.upper[c]));
     q[c] = simd::select(move, v, q[c]);
   }
 }

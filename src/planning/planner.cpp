@@ -1,6 +1,7 @@
 #include "vcmp/planning/planner.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -27,6 +28,8 @@ void PlannerSettings::check() const {
   if (!positive(domain_radius)) bad_setting("domain_radius", "must be a positive number");
   if (!(std::isfinite(domain_alpha) && domain_alpha >= 0 && domain_alpha < 1)) bad_setting("domain_alpha", "must be in [0, 1)");
   if (simplify_attempts < 0) bad_setting("simplify_attempts", "must be >= 0");
+  if (partial_min_points < 1) bad_setting("partial_min_points", "must be at least 1");
+  if (edge_attempts < 1) bad_setting("edge_attempts", "must be at least 1");
 }
 
 const char* to_string(Status s) {
@@ -212,8 +215,9 @@ std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane) {
 }
 
 template <class V>
-bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out) {
+bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial) {
   out.clear();
+  truncated_ = false;
   const int n = dof_;
   const double L = dist(a, b);
   const double res = s_.resolution;
@@ -254,8 +258,17 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   }
   if (!project_end) pts_.insert(pts_.end(), b, b + n);
   float* p1 = pts_.data() + n;
-  if (project_points(p1, placed, false) != full(placed)) return false;
-  if (check_valid(p1, placed) != full(placed)) return false;
+  const std::uint32_t conv = project_points(p1, placed, false);
+  if (!partial && conv != full(placed)) return false;
+  const std::uint32_t good = conv & check_valid(p1, placed);
+  if (good != full(placed)) {
+    if (!partial) return false;
+    // Keep the valid prefix: the edge ends at the last point before the first failure.
+    const int keep = std::countr_one(good);
+    if (keep < s_.partial_min_points) return false;
+    pts_.resize(static_cast<std::size_t>(keep + 1) * n);
+    truncated_ = true;
+  }
   const int count = static_cast<int>(pts_.size()) / n;
   const double allowed = s_.spacing_factor * L / segments;
   for (int i = 1; i < count; ++i)
@@ -333,7 +346,7 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
   bool ok = false;
   if (reach) {
     p = target;
-    ok = make_edge(nq, p, false, dense_);
+    ok = make_edge(nq, p, false, dense_, s_.partial_extend);
   } else if (!space_->constrained()) {
     ok = make_edge(nq, steer.data(), true, dense_);
     p = steer.data();
@@ -345,16 +358,18 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
         c[static_cast<std::size_t>(l) * n + j] = steer[j] + (l == 0 ? 0.0f : static_cast<float>(rng_.normal() * s_.perturbation * step));
     const std::uint32_t conv = project_points(c, W, true);
     const std::uint32_t good = conv ? conv & check_valid(c, W) : 0u;
-    for (int l = 0; l < W && !p; ++l) {
+    // The first valid candidates within twice the step, in lane order; if an edge fails, the next
+    // candidate is tried (at most edge_attempts).
+    int tried = 0;
+    for (int l = 0; l < W && !ok && tried < s_.edge_attempts; ++l) {
       if (!((good >> l) & 1u)) continue;
       const float* x = c + static_cast<std::size_t>(l) * n;
       const float dx = dist(nq, x);
-      if (dx <= 2 * step && dx > 0.05f * step) p = x;
-    }
-    if (p) {
-      std::copy_n(p, n, steer.data());  // keep it: make_edge reuses the candidate buffers
+      if (!(dx <= 2 * step && dx > 0.05f * step)) continue;
+      ++tried;
+      std::copy_n(x, n, steer.data());
       p = steer.data();
-      ok = make_edge(nq, p, false, dense_);
+      ok = make_edge(nq, p, false, dense_, s_.partial_extend);
     }
   } else {
     ok = make_edge(nq, steer.data(), true, dense_);
@@ -373,9 +388,9 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
     return Extend::Trapped;
   }
   if (s_.dynamic_domain && std::isfinite(t.radius[near])) t.radius[near] *= static_cast<float>(1 + s_.domain_alpha);
-  std::vector<float> node(p, p + n);
+  std::vector<float> node(dense_.end() - n, dense_.end());  // p, or the end of a truncated edge
   added = t.add(node.data(), near, dense_, std::numeric_limits<float>::infinity());
-  return reach ? Extend::Reached : Extend::Advanced;
+  return reach && !truncated_ ? Extend::Reached : Extend::Advanced;
 }
 
 template <class V>

@@ -135,13 +135,15 @@ TYPED_TEST(Abstract, BallsInTheCube) {
 
 TYPED_TEST(Abstract, SphereManifoldThroughTheGap) {
   using V = TypeParam;
-  for (int variant = 0; variant < 4; ++variant) {
+  for (int variant = 0; variant < 5; ++variant) {
     PlannerSettings s;
     s.range = 0.4;
     s.resolution = 0.05;
     s.two_stage = variant != 1;
     s.dynamic_domain = variant == 2;
     s.balance = variant != 3;
+    s.partial_extend = variant == 4;  // edges that hit the wall keep their valid prefix
+    s.edge_attempts = variant == 4 ? 4 : 1;
     s.seed = 11 + variant;
     Planner<V> p(sphere_space<V>(), s);
     const std::vector<double> a{0, 0, 1}, b{0, 0, -1};
@@ -254,6 +256,8 @@ TEST(PlannerSettings, ContradictoryOrOutOfRange) {
   EXPECT_NE(msg([](auto& s) { s.time_limit = 0; }).find("'time_limit'"), std::string::npos);
   EXPECT_NE(msg([](auto& s) { s.refine_ratio = 1.0; }).find("'refine_ratio'"), std::string::npos);
   EXPECT_NE(msg([](auto& s) { s.max_iterations = 0; }).find("'max_iterations'"), std::string::npos);
+  EXPECT_NE(msg([](auto& s) { s.edge_attempts = 0; }).find("'edge_attempts'"), std::string::npos);
+  EXPECT_NE(msg([](auto& s) { s.partial_min_points = 0; }).find("'partial_min_points'"), std::string::npos);
   EXPECT_EQ(msg([](auto&) {}), "");
 }
 

@@ -34,6 +34,9 @@ struct PlannerSettings {
   double domain_radius = 0.5;   // radius given to a node whose extension failed
   double domain_alpha = 0.1;    // growth of a node's radius after a successful extension
   bool balance = true;          // extend the smaller tree
+  bool partial_extend = false;  // constrained: keep the valid prefix of an edge that hits an obstacle
+  int partial_min_points = 2;   // ... if it has at least this many dense points
+  int edge_attempts = 1;        // two-stage: candidates whose edge is tried before the extension fails
   bool simplify = true;         // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
@@ -100,7 +103,9 @@ class Planner {
   enum class Extend { Trapped, Advanced, Reached };
   Extend extend(Tree& t, const float* target, bool target_on_manifold, int& added);
   /// Dense points strictly after a up to b (last); b is projected too when project_end.
-  bool make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out);
+  /// partial (constrained only): if a point of the first batch fails, keep the valid prefix
+  /// (at least partial_min_points points) and set truncated_.
+  bool make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial = false);
   /// Validity bits of n <= lanes points (rows of pts).
   std::uint32_t check_valid(const float* pts, int n);
   /// Projects n <= lanes points in place; returns converged bits.
@@ -118,6 +123,7 @@ class Planner {
   std::vector<V> batch_;
   std::vector<float> scratch_, pts_, mids_, dense_, cand_;
   std::vector<int> order_, next_order_;
+  bool truncated_ = false;
 };
 
 }  // namespace vcmp::planning

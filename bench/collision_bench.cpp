@@ -2,10 +2,13 @@
 //   valid/<scene>/<configs>/<lanes>: ns per configuration (counter ns_per_config) for the empty
 //     scene, 20 and 100 random small cubes, the McVAMP maze with the pen attached and the sphere cage;
 //     configs "random" (uniform in the limits), "free" (collision-free only: nothing exits early) and,
-//     for the maze, "near_problems" (the 200 maze start/goal configurations, perturbed by +-0.05 rad).
+//     for the maze, "near_problems" (the 200 maze start/goal configurations, perturbed by +-0.05 rad);
+//     maze_pen_noself is the maze with the pen but without the robot's own link pairs (the split of the
+//     cost: valid/empty is FK + self-collision, maze_pen_noself FK + environment + pen pairs).
 //   brute/<scene>/<configs>/<lanes>: the same verdict without the hierarchy (every sphere against every
 //     obstacle, every sphere pair): the baseline the hierarchical checker is compared against.
-//   fk/<lanes>: forward kinematics + all sphere centres only (a floor for the cost).
+//   fk/<lanes>: forward kinematics + all sphere centres; fk_only/<lanes>: body poses only (what the
+//     checker itself computes before placing spheres on demand).
 //   motion/<scene>/<lanes>: motion_valid of collision-free 1-rad edges at 64 checks per radian.
 #include <benchmark/benchmark.h>
 
@@ -53,6 +56,13 @@ const CollisionModel& scene(const std::string& name) {
   if (name == "empty") env = std::make_shared<const Environment>();
   if (name == "cubes20") env = std::make_shared<const Environment>(random_cubes(20, 20));
   if (name == "cubes100") env = std::make_shared<const Environment>(random_cubes(100, 100));
+  bool self = true;
+  if (name == "maze_pen_noself") {
+    self = false;
+    const std::string f = kShared + "/benchmarks/mcvamp/maze_scene.json";
+    env = std::make_shared<const Environment>(load_scene_file(f));
+    atts = load_scene_attachments(f, *m);
+  }
   if (name == "maze_pen") {
     const std::string f = kShared + "/benchmarks/mcvamp/maze_scene.json";
     env = std::make_shared<const Environment>(load_scene_file(f));
@@ -60,7 +70,7 @@ const CollisionModel& scene(const std::string& name) {
   }
   if (name == "sphere_cage")
     env = std::make_shared<const Environment>(load_scene_file(kShared + "/benchmarks/mcvamp/embedded_scenes.json#panda_sphere_cage"));
-  return cache.emplace(name, CollisionModel(m, env, atts)).first->second;
+  return cache.emplace(name, CollisionModel(m, env, atts, self)).first->second;
 }
 
 std::vector<double> random_q(const Model& m, std::mt19937& rng) {
@@ -224,6 +234,21 @@ void bm_fk(benchmark::State& st) {
   set_counters<V>(st);
 }
 
+template <class V>
+void bm_fk_only(benchmark::State& st) {
+  const Model& m = *panda();
+  KinematicsData<V> d(m);
+  const auto qs = pack<V>(configs("empty", "random"));
+  std::size_t i = 0;
+  for (auto _ : st) {
+    forward_kinematics(m, qs[i].data(), d);
+    benchmark::DoNotOptimize(d.body_pose.data());
+    benchmark::ClobberMemory();
+    if (++i == qs.size()) i = 0;
+  }
+  set_counters<V>(st);
+}
+
 // Collision-free edges of joint-space length 1 rad (checked densely at 1/1024 rad).
 std::vector<std::pair<std::vector<float>, std::vector<float>>> free_edges(const std::string& name) {
   const CollisionModel& cm = scene(name);
@@ -271,6 +296,7 @@ void register_width(const std::string& w) {
                                                                             {"cubes20", {"random", "free"}},
                                                                             {"cubes100", {"random", "free"}},
                                                                             {"maze_pen", {"random", "free", "near_problems"}},
+                                                                            {"maze_pen_noself", {"free"}},
                                                                             {"sphere_cage", {"random", "free"}}};
   for (const auto& [name, dists] : cases)
     for (const auto& d : dists) {
@@ -278,6 +304,7 @@ void register_width(const std::string& w) {
       benchmark::RegisterBenchmark(("brute/" + name + "/" + d + "/" + w).c_str(), bm_brute<V>, name, d);
     }
   benchmark::RegisterBenchmark(("fk/" + w).c_str(), bm_fk<V>);
+  benchmark::RegisterBenchmark(("fk_only/" + w).c_str(), bm_fk_only<V>);
   for (const char* name : {"empty", "maze_pen", "sphere_cage"})
     benchmark::RegisterBenchmark(("motion/" + std::string(name) + "/" + w).c_str(), bm_motion<V>, std::string(name));
 }

@@ -1,8 +1,10 @@
 #include "vcmp/collision/checker.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -167,6 +169,158 @@ float round_up(double v) {
   return f;
 }
 
+// ---- reach analysis: which sphere pairs can touch within the joint limits ----------------------
+// Both points are expressed in the frame of the two bodies' lowest common ancestor, as functions of
+// the joint values on the two paths down from it. Branch and bound over boxes of joint values: the
+// distance at a box's centre minus sum(lever_k * half_width_k) bounds the distance over the box from
+// below (a revolute joint moves a point by at most its distance from the joint's origin times the
+// angle, a prismatic one by the displacement). A pair is dropped only if every box is proven clear.
+
+constexpr int kReachDims = 3;          // more joints between two links: keep every pair
+constexpr int kReachBoxes = 300;       // boxes per query before giving up (keep the pair)
+constexpr double kReachMargin = 1e-3;  // m, beyond the radii: float rounding never matters
+
+struct PathJoint {
+  const Transformd* origin;
+  JointType type;
+  double lo, hi;  // joint value range
+};
+
+struct Reach {
+  std::vector<PathJoint> a, b;  // from the common ancestor down to each body
+  bool valid = false;           // false: too many joints or an unbounded prismatic joint
+};
+
+Reach reach_paths(const Model& m, int body_a, int body_b) {
+  Reach r;
+  std::vector<int> up_a;
+  for (int x = body_a; x >= 0; x = m.bodies[x].parent) up_a.push_back(x);
+  std::vector<int> down_b;
+  int top = body_b;
+  while (top >= 0 && std::find(up_a.begin(), up_a.end(), top) == up_a.end()) {
+    down_b.push_back(top);
+    top = m.bodies[top].parent;
+  }
+  if (top < 0) return r;
+  std::vector<int> down_a(up_a.begin(), std::find(up_a.begin(), up_a.end(), top));
+  auto joints = [&](std::vector<int> bodies, std::vector<PathJoint>& out) {
+    std::reverse(bodies.begin(), bodies.end());
+    for (int x : bodies) {
+      const Body& bd = m.bodies[x];
+      PathJoint j{&bd.origin, bd.type, 0, 0};
+      if (bd.type != JointType::Root) {
+        const Dof& d = m.dofs[bd.dof];
+        if (!d.bounded && bd.type != JointType::Revolute) return false;
+        const double v0 = bd.multiplier * d.lower + bd.offset, v1 = bd.multiplier * d.upper + bd.offset;
+        j.lo = d.bounded ? std::min(v0, v1) : -std::numbers::pi;  // a continuous joint: any angle
+        j.hi = d.bounded ? std::max(v0, v1) : std::numbers::pi;
+        if (!std::isfinite(j.lo) || !std::isfinite(j.hi)) return false;
+      }
+      out.push_back(j);
+    }
+    return true;
+  };
+  if (!joints(down_a, r.a) || !joints(down_b, r.b)) return r;
+  int dims = 0;
+  for (const auto* side : {&r.a, &r.b})
+    for (const PathJoint& j : *side) dims += j.type != JointType::Root;
+  r.valid = dims <= kReachDims;
+  return r;
+}
+
+// Point p (in the last body's frame) moved by the path with joint values v, in the ancestor's frame.
+Vec3d move_point(const std::vector<PathJoint>& path, const double* v, Vec3d p) {
+  for (int k = static_cast<int>(path.size()) - 1; k >= 0; --k) {
+    const PathJoint& j = path[k];
+    if (j.type == JointType::Revolute) {
+      const double c = std::cos(v[k]), s = std::sin(v[k]);
+      p = {c * p.x - s * p.y, s * p.x + c * p.y, p.z};
+    } else if (j.type == JointType::Prismatic) {
+      p.z += v[k];
+    }
+    p = apply(*j.origin, p);
+  }
+  return p;
+}
+
+// Per joint of the path: how far a unit change of its value can move the point (bound).
+void levers(const std::vector<PathJoint>& path, const Vec3d& p, double* out) {
+  double reach = std::sqrt(dot(p, p));
+  for (int k = static_cast<int>(path.size()) - 1; k >= 0; --k) {
+    const PathJoint& j = path[k];
+    out[k] = j.type == JointType::Revolute ? reach : j.type == JointType::Prismatic ? 1.0 : 0.0;
+    if (j.type == JointType::Prismatic) reach += std::max(std::abs(j.lo), std::abs(j.hi));
+    const Vec3d o = translation(*j.origin);
+    reach += std::sqrt(dot(o, o));
+  }
+}
+
+// True unless the points pa (body of path a) and pb can provably never come within `reach`.
+bool may_reach(const Reach& r, const Vec3d& pa, const Vec3d& pb, double reach) {
+  if (!r.valid) return true;
+  constexpr int kMax = 16;  // path joints (fixed root bodies included) on both sides
+  const int na = static_cast<int>(r.a.size()), n = na + static_cast<int>(r.b.size());
+  if (n > kMax) return true;
+  struct Box {
+    std::array<double, kMax> lo, hi;
+  };
+  std::array<double, kMax> lever{}, mid{};
+  levers(r.a, pa, lever.data());
+  levers(r.b, pb, lever.data() + na);
+  std::vector<Box> stack(1);
+  for (int k = 0; k < n; ++k) {
+    const PathJoint& j = k < na ? r.a[k] : r.b[k - na];
+    stack[0].lo[k] = j.lo;
+    stack[0].hi[k] = j.hi;
+  }
+  for (int boxes = 0; !stack.empty(); ++boxes) {
+    if (boxes == kReachBoxes) return true;
+    const Box box = stack.back();
+    stack.pop_back();
+    double slack = 0, widest = -1;
+    int split = 0;
+    for (int k = 0; k < n; ++k) {
+      mid[k] = 0.5 * (box.lo[k] + box.hi[k]);
+      const double w = lever[k] * 0.5 * (box.hi[k] - box.lo[k]);
+      slack += w;
+      if (w > widest) widest = w, split = k;
+    }
+    const Vec3d d = move_point(r.a, mid.data(), pa) - move_point(r.b, mid.data() + na, pb);
+    const double dist = std::sqrt(dot(d, d));
+    if (dist <= reach) return true;
+    if (dist - slack > reach) continue;
+    Box low = box, high = box;
+    low.hi[split] = high.lo[split] = mid[split];
+    stack.push_back(low);
+    stack.push_back(high);
+  }
+  return false;
+}
+
+// Fills R.pairs/candidates/partners from the link pairs (attachment pairs, then self pairs).
+void prune_pairs(const Model& m, PackedRobot& R) {
+  auto centre = [&](int i) { return Vec3d{R.x[i], R.y[i], R.z[i]}; };
+  std::vector<std::pair<int, int>> all = R.attach_pairs;
+  all.insert(all.end(), R.self_pairs.begin(), R.self_pairs.end());
+  for (const auto& [a, b] : all) {
+    const PackedLink &A = R.links[a], &B = R.links[b];
+    const Reach r = reach_paths(m, A.body, B.body);
+    const Vec3d ca{A.c[0], A.c[1], A.c[2]}, cb{B.c[0], B.c[1], B.c[2]};
+    if (!may_reach(r, ca, cb, A.radius + B.radius + kReachMargin)) continue;
+    collision::LinkPair P{a, b, static_cast<int>(R.candidates.size()), 0};
+    for (int i = A.begin; i < A.end; ++i) {
+      if (!may_reach(r, centre(i), cb, R.r[i] + B.radius + kReachMargin)) continue;
+      collision::Candidate c{i, static_cast<int>(R.partners.size()), 0};
+      for (int j = B.begin; j < B.end; ++j)
+        if (may_reach(r, centre(i), centre(j), R.r[i] + R.r[j] + kReachMargin)) R.partners.push_back(j);
+      c.end = static_cast<int>(R.partners.size());
+      if (c.end > c.begin) R.candidates.push_back(c);
+    }
+    P.end = static_cast<int>(R.candidates.size());
+    if (P.end > P.begin) R.pairs.push_back(P);
+  }
+}
+
 std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<Attachment>& atts, bool self_collision) {
   auto out = std::make_shared<PackedRobot>();
   PackedRobot& R = *out;
@@ -258,7 +412,7 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
     }
   }
 
-  for (const PackedLink& l : R.links) R.max_link_spheres = std::max(R.max_link_spheres, l.end - l.begin);
+  prune_pairs(m, R);
 
   const float inf = std::numeric_limits<float>::infinity();
   for (int j = 0; j < m.dof_count(); ++j) {
@@ -307,12 +461,6 @@ void CollisionScratch<V>::fit(const CollisionModel& cm) {
     sz.resize(R.x.size());
   }
   if (static_cast<int>(q.size()) != cm.model().dof_count()) q.resize(cm.model().dof_count());
-  if (static_cast<int>(mask_a.size()) < R.max_link_spheres) {
-    mask_a.resize(R.max_link_spheres);
-    mask_b.resize(R.max_link_spheres);
-    index_a.resize(R.max_link_spheres);
-    index_b.resize(R.max_link_spheres);
-  }
 }
 
 // ---- model -----------------------------------------------------------------------------------
@@ -411,28 +559,27 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
     }
   }
 
-  // Link pairs: bounding spheres; then each link's spheres against the other's bound; then the
-  // sphere pairs whose candidate lanes intersect.
-  auto pair_check = [&](int a, int b) {
-    const PackedLink &A = R.links[a], &B = R.links[b];
-    const M hb = mask_and(collision::balls_overlap(s.lx[a], s.ly[a], s.lz[a], s.lx[b], s.ly[b], s.lz[b], A.radius + B.radius), alive);
-    if (!simd::any(hb)) return false;
-    place_spheres(a);
-    place_spheres(b);
-    for (int i = A.begin; i < A.end; ++i) {
-      const M h1 = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.lx[b], s.ly[b], s.lz[b], R.r[i] + B.radius), hb);
+  // Link pairs: bounding spheres; then each candidate sphere of A against B's bound; then its
+  // partners (the spheres of B it can reach at all) on the lanes where both tests passed.
+  for (const collision::LinkPair& P : R.pairs) {
+    const PackedLink &A = R.links[P.a], &B = R.links[P.b];
+    const V &bx = s.lx[P.b], &by = s.ly[P.b], &bz = s.lz[P.b];
+    const M hb = mask_and(collision::balls_overlap(s.lx[P.a], s.ly[P.a], s.lz[P.a], bx, by, bz, A.radius + B.radius), alive);
+    if (!simd::any(hb)) continue;
+    place_spheres(P.a);
+    place_spheres(P.b);
+    for (int c = P.begin; c < P.end; ++c) {
+      const collision::Candidate& C = R.candidates[c];
+      const int i = C.sphere;
+      const M h1 = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], bx, by, bz, R.r[i] + B.radius), hb);
       if (!simd::any(h1)) continue;
-      for (int j = B.begin; j < B.end; ++j) {
+      for (int k = C.begin; k < C.end; ++k) {
+        const int j = R.partners[k];
         const M h = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.sx[j], s.sy[j], s.sz[j], R.r[i] + R.r[j]), h1);
-        if (simd::any(h) && kill(h)) return true;
+        if (simd::any(h) && kill(h)) return alive;
       }
     }
-    return false;
-  };
-  for (const auto& [a, b] : R.attach_pairs)
-    if (pair_check(a, b)) return alive;
-  for (const auto& [a, b] : R.self_pairs)
-    if (pair_check(a, b)) return alive;
+  }
   return alive;
 }
 
@@ -472,17 +619,15 @@ bool CollisionModel::motion_valid(const float* a, const float* b, float resoluti
   const int batches = (m + W - 1) / W;
   // Lane k of batch j checks point 1 + k * batches + offset[j]; offsets bisect [0, batches).
   s.order.clear();
-  s.order.reserve(batches);
-  {
-    std::vector<std::pair<int, int>> queue{{0, batches}};
-    for (std::size_t h = 0; h < queue.size(); ++h) {
-      const auto [lo, hi] = queue[h];
-      if (lo >= hi) continue;
-      const int mid = (lo + hi) / 2;
-      s.order.push_back(mid);
-      queue.emplace_back(lo, mid);
-      queue.emplace_back(mid + 1, hi);
-    }
+  s.spans.clear();  // (scratch vectors: no allocation once they have grown)
+  s.spans.emplace_back(0, batches);
+  for (std::size_t h = 0; h < s.spans.size(); ++h) {
+    const auto [lo, hi] = s.spans[h];
+    if (lo >= hi) continue;
+    const int mid = (lo + hi) / 2;
+    s.order.push_back(mid);
+    s.spans.emplace_back(lo, mid);
+    s.spans.emplace_back(mid + 1, hi);
   }
   const V lane = simd::iota<V>();
   const float inv_n = 1.0f / static_cast<float>(n);

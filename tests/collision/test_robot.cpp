@@ -1,5 +1,7 @@
 // Whole-robot checks: environment against FCL, self-collision against a brute-force double check,
 // attachments, joint limits and motion validation, at every lane width.
+#include <set>
+
 #include "common.hpp"
 #include "vcmp/robot/kinematics.hpp"
 
@@ -163,6 +165,47 @@ TYPED_TEST(Robot, SelfCollisionAgreesWithBruteForce) {
             << " within the band\n";
   EXPECT_GT(colliding, cases / 20);
   EXPECT_LT(colliding, cases * 19 / 20);
+}
+
+// The checker drops the sphere pairs of checked link pairs that its reach analysis proves can never
+// touch within the joint limits. Sample configurations biased to the limits (where links fold
+// closest): no dropped pair may ever overlap, and the analysis must drop something.
+TEST(Robot, DroppedSpherePairsNeverTouch) {
+  const auto model = panda();
+  const Attachment att = pen();
+  const CollisionModel cm(model, std::make_shared<const Environment>(), {att});
+  const auto& R = cm.packed_robot();
+  std::set<std::pair<int, int>> kept;
+  for (const auto& P : R.pairs)
+    for (int c = P.begin; c < P.end; ++c)
+      for (int k = R.candidates[c].begin; k < R.candidates[c].end; ++k) kept.insert({R.candidates[c].sphere, R.partners[k]});
+  std::vector<std::pair<int, int>> dropped;
+  for (const auto* pairs : {&R.self_pairs, &R.attach_pairs})
+    for (const auto& [a, b] : *pairs)
+      for (int i = R.links[a].begin; i < R.links[a].end; ++i)
+        for (int j = R.links[b].begin; j < R.links[b].end; ++j)
+          if (!kept.count({i, j})) dropped.emplace_back(i, j);
+  ASSERT_GT(dropped.size(), 100u);
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<int> pick(0, 2);
+  double closest = 1e9;
+  for (int n = 0; n < 100000; ++n) {
+    std::vector<double> q = random_configuration(*model, rng);
+    for (int j = 0; j < model->dof_count(); ++j) {
+      const int p = pick(rng);
+      if (p == 0) q[j] = model->dofs[j].lower;
+      if (p == 1) q[j] = model->dofs[j].upper;
+    }
+    int rc = 0;
+    const auto spheres = world_spheres(*model, q, &att, &rc);
+    for (const auto& [i, j] : dropped) {
+      const Vec3d d = spheres[i].c - spheres[j].c;
+      closest = std::min(closest, std::sqrt(dot(d, d)) - spheres[i].r - spheres[j].r);
+    }
+  }
+  std::cout << "[ pruning ] " << dropped.size() << " dropped sphere pairs, " << kept.size() << " kept; closest dropped gap " << closest
+            << " m\n";
+  EXPECT_GT(closest, 0.0);
 }
 
 // A configuration with the hand pointing down over the table area (found once, deterministic).

@@ -67,12 +67,23 @@ struct PackedLink {
   bool attachment = false;
   int source = 0;  // Model::collision_links index or attachment index
 };
+struct Candidate {  // a sphere of link A and the spheres of link B it can reach: partners[begin, end)
+  int sphere = 0, begin = 0, end = 0;
+};
+struct LinkPair {  // links a, b whose spheres can touch within the joint limits: candidates[begin, end)
+  int a = 0, b = 0, begin = 0, end = 0;
+};
 struct PackedRobot {
-  int max_link_spheres = 0;
-  std::vector<PackedLink> links;  // robot collision links, then attachments
-  std::vector<float> x, y, z, r;  // sphere centres in the body frame, radii
-  std::vector<int> env_order;     // links in the order they are checked against the environment
-  std::vector<std::pair<int, int>> self_pairs, attach_pairs;
+  std::vector<PackedLink> links;                              // robot collision links, then attachments
+  std::vector<float> x, y, z, r;                              // sphere centres in the body frame, radii
+  std::vector<int> env_order;                                 // links in the order they are checked against the environment
+  std::vector<std::pair<int, int>> self_pairs, attach_pairs;  // every pair that is checked (links)
+  // The same pairs reduced to the sphere pairs that can come within reach of each other for some
+  // joint values within the limits (a conservative bound, see prune_pairs in checker.cpp); attachment
+  // pairs first.
+  std::vector<LinkPair> pairs;
+  std::vector<Candidate> candidates;
+  std::vector<int> partners;
   std::vector<float> lower, upper;  // joint limits (rounded outward to float); unbounded: +-inf
   std::vector<int> bounded;         // dofs with limits
 };
@@ -83,16 +94,12 @@ struct PackedRobot {
 template <class V>
 struct CollisionScratch {
   KinematicsData<V> kin;
-  std::vector<V> lx, ly, lz;  // link bounding-sphere centres (world)
-  std::vector<V> sx, sy, sz;  // sphere centres (world), filled per link on demand
-  std::vector<unsigned char> placed;
-  struct MaskSlot {
-    simd::Mask<V> m;  // (a struct so that bool masks avoid std::vector<bool>)
-  };
-  std::vector<MaskSlot> mask_a, mask_b;  // candidate spheres of a link pair
-  std::vector<int> index_a, index_b;
-  std::vector<V> q;        // configurations for motion validation
-  std::vector<int> order;  // coarse-to-fine batch order
+  std::vector<V> lx, ly, lz;          // link bounding-sphere centres (world)
+  std::vector<V> sx, sy, sz;          // sphere centres (world), filled on demand
+  std::vector<unsigned char> placed;  // per link: its spheres are placed
+  std::vector<V> q;                   // configurations for motion validation
+  std::vector<int> order;             // coarse-to-fine batch order
+  std::vector<std::pair<int, int>> spans;
   explicit CollisionScratch(const CollisionModel& cm);
   void fit(const CollisionModel& cm);
 };

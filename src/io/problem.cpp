@@ -164,6 +164,8 @@ std::vector<Settable> settables(Problem& p) {
           {"projection.check_tolerance", Settable::Real, &o.check_tolerance},
           {"projection.max_iterations", Settable::Int, &o.max_iterations},
           {"projection.damping", Settable::Real, &o.damping},
+          {"projection.stacked_damping", Settable::Real, &o.stacked_damping},
+          {"projection.max_distance", Settable::Real, &o.max_distance},
           {"projection.max_step", Settable::Real, &o.max_step},
           {"projection.seed_distance", Settable::Real, &p.seed_distance}};
 }
@@ -212,6 +214,7 @@ void check_projection(const Problem& p, const std::string& where) {
   if (!(o.check_tolerance >= o.tolerance)) bad("check_tolerance", "must be at least projection.tolerance");
   if (o.max_iterations < 1) bad("max_iterations", "must be at least 1");
   if (!(o.damping >= 0)) bad("damping", "must be >= 0");
+  if (!(o.stacked_damping >= 0)) bad("stacked_damping", "must be >= 0");
   if (!(o.max_step > 0)) bad("max_step", "must be positive");
   if (!(p.seed_distance >= 0)) bad("seed_distance", "must be >= 0");
 }

@@ -12,6 +12,14 @@ namespace vcmp::planning {
 namespace {
 [[noreturn]] void bad_setting(const std::string& key, const std::string& why) { throw Error("planner setting '" + key + "' " + why); }
 bool positive(double v) { return std::isfinite(v) && v > 0; }
+/// A joint limit in float, rounded toward the inside of the range (a sample never lands past the
+/// double-precision limit).
+float inward(double limit, bool upper) {
+  float f = static_cast<float>(limit);
+  if (upper ? f > limit : f < limit)
+    f = std::nextafter(f, upper ? -std::numeric_limits<float>::infinity() : std::numeric_limits<float>::infinity());
+  return f;
+}
 }  // namespace
 
 void PlannerSettings::check() const {
@@ -453,6 +461,22 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   bool solved = false;
   const auto limit_ns = static_cast<std::int64_t>(s_.time_limit * 1e9);
   r.status = Status::IterationLimit;
+  std::vector<float> lo(n), hi(n);
+  for (int j = 0; j < n; ++j) lo[j] = inward(space_->lower(j), false), hi[j] = inward(space_->upper(j), true);
+  // Connect: extend t toward target (a node of the other tree) while every step gets closer to it
+  // (a projected step may land anywhere within twice the range, so progress is not guaranteed).
+  auto connect = [&](Tree& t, const float* goal_node, int& got) {
+    float last = std::numeric_limits<float>::infinity();
+    while (elapsed() <= limit_ns) {
+      const Extend e = extend(t, goal_node, true, got);
+      if (e == Extend::Reached) return true;
+      if (e == Extend::Trapped) return false;
+      const float gap = dist(t.node(got), goal_node);
+      if (!(gap < last)) return false;
+      last = gap;
+    }
+    return false;
+  };
   for (r.iterations = 0; r.iterations < s_.max_iterations && !solved; ++r.iterations) {
     if (elapsed() > limit_ns) {
       r.status = Status::TimeLimit;
@@ -461,7 +485,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     Tree& ta = trees_[a];
     Tree& tb = trees_[1 - a];
     for (int tries = 0; tries < 100; ++tries) {
-      for (int j = 0; j < n; ++j) x[j] = static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j)));
+      for (int j = 0; j < n; ++j) x[j] = std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo[j], hi[j]);
       if (!s_.dynamic_domain) break;
       float d2 = 0;
       const int near = ta.nearest(x.data(), &d2);
@@ -470,22 +494,10 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     int added = -1;
     if (extend(ta, x.data(), false, added) != Extend::Trapped) {
       std::copy_n(ta.node(added), n, target.data());
-      // Connect: extend tb toward the new node while every step gets closer to it (a projected
-      // step may land anywhere within twice the range, so progress is not guaranteed).
-      float last = std::numeric_limits<float>::infinity();
-      while (elapsed() <= limit_ns) {
-        int got = -1;
-        const Extend e = extend(tb, target.data(), true, got);
-        if (e == Extend::Reached) {
-          solved = true;
-          na = added;
-          nb = got;
-          break;
-        }
-        if (e == Extend::Trapped) break;
-        const float gap = dist(tb.node(got), target.data());
-        if (!(gap < last)) break;
-        last = gap;
+      if (int got = -1; connect(tb, target.data(), got)) {
+        solved = true;
+        na = added;
+        nb = got;
       }
     }
     if (solved) break;

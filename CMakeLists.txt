@@ -28,6 +28,7 @@ set(VCMP_ROBOT_INSTALL_DIR "${CMAKE_INSTALL_FULL_DATADIR}/vcmp/robots")
 file(GLOB_RECURSE VCMP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(vcmp ${VCMP_SOURCES})
 add_library(vcmp::vcmp ALIAS vcmp)
+target_compile_features(vcmp PUBLIC cxx_std_20)  # also for projects using the installed package
 target_include_directories(vcmp PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -27,3 +27,7 @@ foreach(area robot collision constraint planning io whole_body bench)
     vcmp_test(${area})
   endif()
 endforeach()
+
+# The installed package works for another CMake project (find_package(vcmp)).
+add_test(NAME test_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/run.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(test_package PROPERTIES TIMEOUT 600)

@@ -5,6 +5,7 @@
 
 #include "common.hpp"
 #include "vcmp/io/scene.hpp"
+#include "vcmp/robot/kinematics.hpp"
 
 namespace vcmp::testing {
 namespace {
@@ -195,6 +196,24 @@ TEST(CheckCli, ValidInvalidAndBadInput) {
   r = run("check " + robot + scene + " --text --q 3.5,-0.5,0,-2.0,0,1.6,0.785");
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("panda_joint1"), std::string::npos) << r.out;
+  // Self-collision (built-in Panda, elbow folded): the reported pair overlaps by the reported
+  // amount in a double-precision FK of our own.
+  const std::vector<double> folded{0, 0, 0, -0.5, 0, 0.2, 0};
+  r = run("check --robot panda --q 0,0,0,-0.5,0,0.2,0");
+  EXPECT_EQ(r.status, 1) << r.out;
+  const json v = json::parse(r.out)["violation"];
+  ASSERT_EQ(v["kind"], "self_collision") << r.out;
+  const Model m = load_robot("panda");
+  const auto& la = m.collision_links[m.collision_link_index(v["link"])];
+  const auto& lb = m.collision_links[m.collision_link_index(v["other_link"])];
+  const Sphere& sa = m.spheres[la.sphere_begin + v["sphere"].get<int>()];
+  const Sphere& sb = m.spheres[lb.sphere_begin + v["other_sphere"].get<int>()];
+  KinematicsData<double> kd(m);
+  forward_kinematics(m, folded.data(), kd);
+  const Vec3d ca = apply(kd.body_pose[sa.body], sa.centre), cb = apply(kd.body_pose[sb.body], sb.centre);
+  const double overlap = sa.radius + sb.radius - std::sqrt(dot(ca - cb, ca - cb));
+  EXPECT_GT(overlap, 0);
+  EXPECT_NEAR(overlap, v["overlap"].get<double>(), 1e-5) << r.out;
   // Bad input: wrong length, unknown scene file, malformed number.
   EXPECT_EQ(run("check " + robot + scene + " --q 0,0,0").status, 2);
   EXPECT_EQ(run("check " + robot + " --scene /nonexistent.json --q 0,0,0,0,0,0,0").status, 2);

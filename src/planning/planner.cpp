@@ -441,17 +441,29 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   if (static_cast<int>(goal.size()) != n) throw Error("goal has " + std::to_string(goal.size()) + " values, expected " + std::to_string(n));
   rng_.reseed(s_.seed);
   auto elapsed = [&] { return std::chrono::duration_cast<std::chrono::nanoseconds>(clock::now() - t0).count(); };
-  if (auto v = space_->violation(start.data()); !v.empty()) {
-    r.status = Status::StartInvalid;
-    r.reason = "start: " + v;
-    return r;
-  }
-  if (auto v = space_->violation(goal.data()); !v.empty()) {
-    r.status = Status::GoalInvalid;
-    r.reason = "goal: " + v;
-    return r;
-  }
   std::vector<float> fs(start.begin(), start.end()), fg(goal.begin(), goal.end()), x(n), target(n);
+  // Endpoints: constraints in double precision; validity by one batched float check of both,
+  // with the double-precision reference (and its message) only where that check fails.
+  {
+    std::vector<float> both(fs);
+    both.insert(both.end(), fg.begin(), fg.end());
+    const std::uint32_t fast = check_valid(both.data(), 2);
+    auto verdict = [&](const std::vector<double>& q, bool valid_in_float) {
+      if (!valid_in_float)
+        if (auto v = space_->invalidity(q.data()); !v.empty()) return v;
+      return space_->constraint_violation(q.data());
+    };
+    if (auto v = verdict(start, fast & 1u); !v.empty()) {
+      r.status = Status::StartInvalid;
+      r.reason = "start: " + v;
+      return r;
+    }
+    if (auto v = verdict(goal, fast & 2u); !v.empty()) {
+      r.status = Status::GoalInvalid;
+      r.reason = "goal: " + v;
+      return r;
+    }
+  }
   const float inf = std::numeric_limits<float>::infinity();
   trees_[0].clear(n);
   trees_[1].clear(n);

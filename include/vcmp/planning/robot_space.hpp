@@ -81,6 +81,9 @@ class RobotSpace final : public Space<V> {
 
   std::string violation(const double* q) override {
     if (auto s = invalidity(q); !s.empty()) return s;
+    return constraint_violation(q);
+  }
+  std::string constraint_violation(const double* q) override {
     if (cs_) {
       const auto v = violations(*cs_, std::span<const double>(q, dof()));
       for (std::size_t i = 0; i < v.size(); ++i)

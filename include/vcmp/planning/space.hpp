@@ -23,6 +23,8 @@ class PointChecker {
   virtual std::string violation(const double* q) = 0;
   /// Against bounds and validity only (no constraint): empty when it passes.
   virtual std::string invalidity(const double* q) = 0;
+  /// Against the constraints only: empty when they hold.
+  virtual std::string constraint_violation(const double* q) = 0;
   /// Largest constraint residual (0 when unconstrained).
   virtual double residual(const double* q) = 0;
 };
@@ -128,6 +130,9 @@ class FunctionSpace final : public Space<V> {
 
   std::string violation(const double* q) override {
     if (auto s = invalidity(q); !s.empty()) return s;
+    return constraint_violation(q);
+  }
+  std::string constraint_violation(const double* q) override {
     if (rows_ > 0) {
       std::vector<double> f(rows_);
       ref_(q, f.data());

@@ -218,30 +218,17 @@ void bm_brute(benchmark::State& st, std::string name, std::string dist) {
   st.counters["valid_fraction"] = static_cast<double>(valid) / (static_cast<double>(st.iterations()) * simd::width<V>);
 }
 
+// FK with the sphere centres (the part of a check that is kinematics), or body poses only.
 template <class V>
-void bm_fk(benchmark::State& st) {
+void bm_fk(benchmark::State& st, bool spheres) {
   const Model& m = *panda();
   KinematicsData<V> d(m);
   const auto qs = pack<V>(configs("empty", "random"));
   std::size_t i = 0;
   for (auto _ : st) {
     forward_kinematics(m, qs[i].data(), d);
-    sphere_centres(m, d);
+    if (spheres) sphere_centres(m, d);
     benchmark::DoNotOptimize(d.sx.data());
-    benchmark::ClobberMemory();
-    if (++i == qs.size()) i = 0;
-  }
-  set_counters<V>(st);
-}
-
-template <class V>
-void bm_fk_only(benchmark::State& st) {
-  const Model& m = *panda();
-  KinematicsData<V> d(m);
-  const auto qs = pack<V>(configs("empty", "random"));
-  std::size_t i = 0;
-  for (auto _ : st) {
-    forward_kinematics(m, qs[i].data(), d);
     benchmark::DoNotOptimize(d.body_pose.data());
     benchmark::ClobberMemory();
     if (++i == qs.size()) i = 0;
@@ -303,8 +290,8 @@ void register_width(const std::string& w) {
       benchmark::RegisterBenchmark(("valid/" + name + "/" + d + "/" + w).c_str(), bm_valid<V>, name, d);
       benchmark::RegisterBenchmark(("brute/" + name + "/" + d + "/" + w).c_str(), bm_brute<V>, name, d);
     }
-  benchmark::RegisterBenchmark(("fk/" + w).c_str(), bm_fk<V>);
-  benchmark::RegisterBenchmark(("fk_only/" + w).c_str(), bm_fk_only<V>);
+  benchmark::RegisterBenchmark(("fk/" + w).c_str(), bm_fk<V>, true);
+  benchmark::RegisterBenchmark(("fk_only/" + w).c_str(), bm_fk<V>, false);
   for (const char* name : {"empty", "maze_pen", "sphere_cage"})
     benchmark::RegisterBenchmark(("motion/" + std::string(name) + "/" + w).c_str(), bm_motion<V>, std::string(name));
 }

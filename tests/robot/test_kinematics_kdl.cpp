@@ -81,7 +81,9 @@ struct Expected {
 
 struct Errors {
   double pos = 0, rot = 0, jac = 0, sphere = 0;
-  double fused = 0;  // forward_kinematics_spheres against the two-pass result
+  double fused = 0;        // forward_kinematics_spheres against the two-pass result
+  double centres = 0;      // forward_kinematics_sphere_centres against the two-pass result
+  double centres_kdl = 0;  // forward_kinematics_sphere_centres against KDL
 };
 
 Expected expected(const Robot& r, const KdlReference& ref, const std::vector<UrdfSphere>& spheres, const std::vector<double>& q) {
@@ -123,13 +125,16 @@ void compare(const Robot& r, const std::vector<std::vector<double>>& qs, std::si
   const Model& m = r.model;
   const int nd = m.dof_count();
   const int b = base_index(m);
-  KinematicsData<V> d(m), fused(m);
+  KinematicsData<V> d(m), fused(m), centres(m);
+  for (auto& t : centres.body_pose)  // poses it does not store must not be read: make them garbage
+    if (!centres.steps[&t - centres.body_pose.data()].constant) t = lift<V>(Transformd{{7, 7, 7, 7, 7, 7, 7, 7, 7}, {7, 7, 7}});
   std::vector<V> J(6 * nd);
   for (std::size_t start = first; start < first + kChunk; start += simd::width<V>) {
     const std::vector<V> q = pack<V>(qs, start);
     forward_kinematics(m, q.data(), d);
     sphere_centres(m, d);
-    forward_kinematics_spheres(m, q.data(), fused);  // one pass: must give the same numbers
+    forward_kinematics_spheres(m, q.data(), fused);           // one pass: must give the same numbers
+    forward_kinematics_sphere_centres(m, q.data(), centres);  // sphere centres only: the same numbers too
     for (int b = 0; b < m.body_count(); ++b)
       for (int l = 0; l < simd::width<V>; ++l)
         for (int i = 0; i < 12; ++i) {
@@ -142,6 +147,11 @@ void compare(const Robot& r, const std::vector<std::vector<double>>& qs, std::si
         err.fused = std::max({err.fused, static_cast<double>(std::abs(simd::lane(d.sx[k], l) - simd::lane(fused.sx[k], l))),
                               static_cast<double>(std::abs(simd::lane(d.sy[k], l) - simd::lane(fused.sy[k], l))),
                               static_cast<double>(std::abs(simd::lane(d.sz[k], l) - simd::lane(fused.sz[k], l)))});
+    for (int k = 0; k < m.sphere_count(); ++k)
+      for (int l = 0; l < simd::width<V>; ++l)
+        err.centres = std::max({err.centres, static_cast<double>(std::abs(simd::lane(d.sx[k], l) - simd::lane(centres.sx[k], l))),
+                                static_cast<double>(std::abs(simd::lane(d.sy[k], l) - simd::lane(centres.sy[k], l))),
+                                static_cast<double>(std::abs(simd::lane(d.sz[k], l) - simd::lane(centres.sz[k], l)))});
     for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) {
       const Transform<V> t = frame_pose(m, d, f);
       frame_jacobian(m, d, f, J.data());
@@ -164,6 +174,8 @@ void compare(const Robot& r, const std::vector<std::vector<double>>& qs, std::si
         const Vec3d& c = e.sphere[s];
         err.sphere = std::max({err.sphere, std::abs(simd::lane(d.sx[k], l) - c.x), std::abs(simd::lane(d.sy[k], l) - c.y),
                                std::abs(simd::lane(d.sz[k], l) - c.z)});
+        err.centres_kdl = std::max({err.centres_kdl, std::abs(simd::lane(centres.sx[k], l) - c.x),
+                                    std::abs(simd::lane(centres.sy[k], l) - c.y), std::abs(simd::lane(centres.sz[k], l) - c.z)});
       }
     }
   }
@@ -207,13 +219,15 @@ TEST_P(KdlTest, PosesJacobiansAndSpheresMatchKdlAtEveryLaneWidth) {
     compare<double>(r, qs, first, exp, order, ed);
   }
   for (const auto& [name, e, tol] : {std::tuple{"16 lanes", e16, 1e-5}, {"8 lanes", e8, 1e-5}, {"float", e1, 1e-5}, {"double", ed, 1e-9}}) {
-    std::printf("[ %s %-8s ] max error: position %.2e m, rotation %.2e rad, Jacobian %.2e, sphere centre %.2e m\n", r.name.c_str(), name,
-                e.pos, e.rot, e.jac, e.sphere);
+    std::printf("[ %s %-8s ] max error: position %.2e m, rotation %.2e rad, Jacobian %.2e, sphere centre %.2e m (centres only %.2e m)\n",
+                r.name.c_str(), name, e.pos, e.rot, e.jac, e.sphere, e.centres_kdl);
     EXPECT_LT(e.pos, tol) << name;
     EXPECT_LT(e.rot, tol) << name;
     EXPECT_LT(e.jac, tol) << name;
     EXPECT_LT(e.sphere, tol) << name;
+    EXPECT_LT(e.centres_kdl, tol) << name << ": forward_kinematics_sphere_centres";
     EXPECT_EQ(e.fused, 0.0) << name << ": forward_kinematics_spheres differs from forward_kinematics + sphere_centres";
+    EXPECT_EQ(e.centres, 0.0) << name << ": forward_kinematics_sphere_centres differs from forward_kinematics + sphere_centres";
   }
 }
 

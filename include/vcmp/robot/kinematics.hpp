@@ -42,6 +42,8 @@ struct KinematicsData {
     std::uint8_t p_mask = 0;    // bit k: origin translation coordinate k is non-zero
     S multiplier = 1, offset = 0;
     int segment_begin = 0, segment_end = 0;  // its sphere segments
+    bool chained = false;                    // its parent is the previous moving body (pose still in registers)
+    bool kept = false;                       // a later body has it as an unchained parent: sphere-only FK stores its pose
   };
   struct Segment {  // spheres [begin, end) of the program order, on one body, with one zero pattern
     int mask, begin, end;
@@ -108,6 +110,11 @@ struct KinematicsData {
       st.segment_end = static_cast<int>(segments.size());
       steps.push_back(st);
       if (!st.constant) moving.push_back(b);
+    }
+    for (std::size_t i = 0; i < moving.size(); ++i) {
+      Step& st = steps[moving[i]];
+      st.chained = i > 0 && st.parent == moving[i - 1];
+      if (!st.chained && st.parent >= 0 && !steps[st.parent].constant) steps[st.parent].kept = true;
     }
     // Constant poses and their sphere centres, once.
     for (int b = 0; b < m.body_count(); ++b) {
@@ -202,6 +209,56 @@ VCMP_INLINE void origin_column(const Step& st, const V* a, const simd::Scalar<V>
   }
 }
 
+/// Column J of (parent rotation a, in registers) * (origin rotation o): as origin_column, with the
+/// column pick as a switch so that a stays in registers.
+template <int J, class V, class Step>
+VCMP_INLINE void origin_column_registers(const Step& st, const V (&a)[9], const simd::Scalar<V>* o, bool rotate, V (&r)[9]) {
+  V x, y, z;
+  switch (st.src[J]) {
+    case 0:
+      x = a[0], y = a[3], z = a[6];
+      break;
+    case 1:
+      x = a[1], y = a[4], z = a[7];
+      break;
+    case 2:
+      x = a[2], y = a[5], z = a[8];
+      break;
+    default:
+      for (int i = 0; i < 3; ++i)
+        r[3 * i + J] = simd::fma(a[3 * i], V(o[J]), simd::fma(a[3 * i + 1], V(o[3 + J]), a[3 * i + 2] * V(o[6 + J])));
+      return;
+  }
+  if ((st.negative >> J & 1u) && !(rotate && J < 2))
+    r[J] = -x, r[3 + J] = -y, r[6 + J] = -z;
+  else
+    r[J] = x, r[3 + J] = y, r[6 + J] = z;
+}
+
+/// The joint's motion applied to (r, p), the body frame at q = 0.
+template <class V, class Step>
+VCMP_INLINE void joint_motion(const V* q, const Step& st, V (&r)[9], V (&p)[3]) {
+  if (st.type == JointType::Root) return;
+  V value = q[st.dof];
+  if (st.scaled) value = simd::fma(V(st.multiplier), value, V(st.offset));
+  if (st.type == JointType::Revolute) {
+    const auto [s, c] = simd::sincos(value);
+    // Columns 0 and 1 turn by the joint angle; signs of permuted parent columns fold into c, s.
+    V c0 = c, s0 = s, c1 = c, s1 = s;
+    if (st.parent >= 0) {
+      if ((st.negative & 1u) && st.src[0] >= 0) c0 = -c, s0 = -s;
+      if ((st.negative & 2u) && st.src[1] >= 0) c1 = -c, s1 = -s;
+    }
+    for (int i = 0; i < 3; ++i) {
+      const V x = r[3 * i], y = r[3 * i + 1];
+      r[3 * i] = simd::fma(x, c0, y * s1);
+      r[3 * i + 1] = simd::fnma(x, s0, y * c1);
+    }
+  } else {
+    for (int i = 0; i < 3; ++i) p[i] = simd::fma(r[3 * i + 2], value, p[i]);
+  }
+}
+
 /// World pose (r, p) of a non-constant body b from its parent's stored pose and q.
 template <class V>
 VCMP_INLINE void body_pose(const V* q, KinematicsData<V>& d, int b, V (&r)[9], V (&p)[3]) {
@@ -222,25 +279,23 @@ VCMP_INLINE void body_pose(const V* q, KinematicsData<V>& d, int b, V (&r)[9], V
     origin_column<1>(st, a, o, rotate, r);
     origin_column<2>(st, a, o, rotate, r);
   }
-  if (st.type == JointType::Root) return;
-  V value = q[st.dof];
-  if (st.scaled) value = simd::fma(V(st.multiplier), value, V(st.offset));
-  if (st.type == JointType::Revolute) {
-    const auto [s, c] = simd::sincos(value);
-    // Columns 0 and 1 turn by the joint angle; signs of permuted parent columns fold into c, s.
-    V c0 = c, s0 = s, c1 = c, s1 = s;
-    if (st.parent >= 0) {
-      if ((st.negative & 1u) && st.src[0] >= 0) c0 = -c, s0 = -s;
-      if ((st.negative & 2u) && st.src[1] >= 0) c1 = -c, s1 = -s;
-    }
-    for (int i = 0; i < 3; ++i) {
-      const V x = r[3 * i], y = r[3 * i + 1];
-      r[3 * i] = simd::fma(x, c0, y * s1);
-      r[3 * i + 1] = simd::fnma(x, s0, y * c1);
-    }
-  } else {
-    for (int i = 0; i < 3; ++i) p[i] = simd::fma(r[3 * i + 2], value, p[i]);
-  }
+  joint_motion(q, st, r, p);
+}
+
+/// World pose (r, p) of body b whose parent's pose (a, ap) is given in registers.
+template <class V>
+VCMP_INLINE void chained_body_pose(const V* q, const KinematicsData<V>& d, int b, const V (&a)[9], const V (&ap)[3], V (&r)[9], V (&p)[3]) {
+  const auto& st = d.steps[b];
+  const simd::Scalar<V>* o = &d.origin[12 * b];
+  for (int i = 0; i < 3; ++i) p[i] = ap[i];
+  for (int k = 0; k < 3; ++k)
+    if (st.p_mask >> k & 1u)
+      for (int i = 0; i < 3; ++i) p[i] = simd::fma(a[3 * i + k], V(o[9 + k]), p[i]);
+  const bool rotate = st.type == JointType::Revolute;
+  origin_column_registers<0>(st, a, o, rotate, r);
+  origin_column_registers<1>(st, a, o, rotate, r);
+  origin_column_registers<2>(st, a, o, rotate, r);
+  joint_motion(q, st, r, p);
 }
 
 template <class V>
@@ -282,6 +337,29 @@ void forward_kinematics_spheres(const Model& m, const V* q, KinematicsData<V>& d
     V r[9], p[3];
     detail::body_pose(q, d, b, r, p);
     detail::store_pose(d, b, r, p);
+    detail::place_spheres(d, b, r, p);
+  }
+}
+
+/// World centres of all collision spheres (d.sx, d.sy, d.sz) for callers that need no link
+/// poses: as forward_kinematics_spheres, but each pose stays in registers for its chained child
+/// and only the poses of bodies with a later unchained child are stored. d.body_pose is left
+/// stale for the other bodies (frame_pose, Jacobians and centre of mass need forward_kinematics).
+template <class V>
+void forward_kinematics_sphere_centres(const Model& m, const V* q, KinematicsData<V>& d) {
+  (void)m;
+  // Pose of the previous moving body. Initialised without a loop: GCC 12 then keeps it in registers.
+  V r[9] = {V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0)}, p[3] = {V(0), V(0), V(0)};
+  for (const int b : d.moving) {
+    const auto& st = d.steps[b];
+    V nr[9], np[3];
+    if (st.chained)
+      detail::chained_body_pose(q, d, b, r, p, nr, np);
+    else
+      detail::body_pose(q, d, b, nr, np);
+    for (int i = 0; i < 9; ++i) r[i] = nr[i];
+    for (int i = 0; i < 3; ++i) p[i] = np[i];
+    if (st.kept) detail::store_pose(d, b, r, p);
     detail::place_spheres(d, b, r, p);
   }
 }

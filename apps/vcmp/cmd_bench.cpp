@@ -45,8 +45,10 @@ struct BenchOptions {
   int threads = 1;
   std::string planners = "vcmp,ompl";
   double timeout = 10.0;
-  double baseline_timeout = 0;            // OMPL planners' timeout (0: --timeout)
-  double ompl_delta = 0, ompl_range = 0;  // 0: the suite's tuned value (ompl_tuning)
+  double baseline_timeout = 0;                             // OMPL planners' timeout (0: --timeout)
+  double ompl_delta = 0, ompl_range = 0, ompl_lambda = 0;  // 0: the suite's tuned value (ompl_tuning)
+  std::string ompl_interpolation;                          // stock or truncated ("": the suite's)
+  bool ompl_stock_sampler = false;                         // OMPL's ProjectedStateSampler (clamps off the manifold)
   std::uint64_t seed = 1;
   std::vector<std::string> set, meta;
 };
@@ -61,7 +63,7 @@ bool whole_body_suite(const std::string& s) { return s == "bimanual" || s == "hu
 // OMPL's ProjectedStateSpace delta and RRTConnect range per suite, chosen by the sweep
 // (tools/ompl_sweep.py; table and criterion in docs/benchmarks.md).
 struct OmplTuning {
-  double delta, range;
+  double delta, range, lambda = 2.0;
 };
 OmplTuning ompl_tuning(const std::string& suite, bool keep_orientation) {
   // Sweep of 2026-12-14 (results/ompl-sweep/): delta {0.05, 0.1, 0.2} x range {0.5, 1, 2}.
@@ -71,6 +73,13 @@ OmplTuning ompl_tuning(const std::string& suite, bool keep_orientation) {
   if (suite == "ppo") return {0.1, 2.0};
   // maze, bimanual, humanoid: no cell of the sweep solved any problem; the issue's reference setting.
   return {0.1, 1.0};
+}
+
+// RRTConnect's extension on the manifold: truncated on the whole-body suites, where the stock walk to
+// the sample stalls before it and the trees stay at a few states (docs/benchmarks.md).
+bool ompl_truncated(const BenchOptions& o, const std::string& suite) {
+  if (o.ompl_interpolation.empty()) return whole_body_suite(suite);
+  return o.ompl_interpolation == "truncated";
 }
 
 struct SuiteSpec {
@@ -165,6 +174,9 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
     s.timeout = o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout;
     s.delta = o.ompl_delta > 0 ? o.ompl_delta : t.delta;
     s.range = o.ompl_range > 0 ? o.ompl_range : t.range;
+    s.lambda = o.ompl_lambda > 0 ? o.ompl_lambda : t.lambda;
+    s.bounded_sampling = !o.ompl_stock_sampler;
+    s.truncated_interpolation = ompl_truncated(o, spec.name);
     s.our_projection = planner == "ompl-vcmp-projection";
     s.resolution = p.settings.resolution;
     s.tolerance = p.projection.tolerance;
@@ -172,7 +184,18 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
     s.projection.max_iterations = p.projection.max_iterations;
     s.projection.max_step = p.projection.max_step;
     const ConstraintSet empty(p.model);
-    res = baseline::plan_ompl(*p.collision, p.constraints ? *p.constraints : empty, p.start, p.goal, s);
+    baseline::OmplStats st;
+    res = baseline::plan_ompl(*p.collision, p.constraints ? *p.constraints : empty, p.start, p.goal, s, &st);
+    if (constrained)
+      r["ompl_stats"] = {{"samples", st.samples},
+                         {"sample_draws", st.sample_draws},
+                         {"projections", st.projections},
+                         {"projection_failures", st.projection_failures},
+                         {"geodesics", st.geodesics},
+                         {"geodesic_failures", st.geodesic_failures},
+                         {"validity_checks", st.validity_checks},
+                         {"invalid_states", st.invalid_states},
+                         {"out_of_bounds", st.out_of_bounds}};
 #endif
   } else {
     throw Error("--planners: unknown planner '" + planner + "'");
@@ -275,6 +298,9 @@ int run(const BenchOptions& o) {
   if (o.baseline_timeout < 0) throw Error("--baseline-timeout must be positive");
   if (o.ompl_delta < 0) throw Error("--ompl-delta must be positive");
   if (o.ompl_range < 0) throw Error("--ompl-range must be positive");
+  if (!o.ompl_interpolation.empty() && o.ompl_interpolation != "stock" && o.ompl_interpolation != "truncated")
+    throw Error("--ompl-interpolation '" + o.ompl_interpolation + "' is unknown (stock, truncated)");
+  if (o.ompl_lambda != 0 && !(o.ompl_lambda > 1)) throw Error("--ompl-lambda must be greater than 1");
   if (o.baseline_limit < 0) throw Error("--baseline-limit must not be negative");
   if (o.limit < 0) throw Error("--limit must not be negative");
   json extra_meta = json::object();
@@ -398,6 +424,11 @@ int run(const BenchOptions& o) {
     const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);
     meta["ompl_delta"] = o.ompl_delta > 0 ? o.ompl_delta : t.delta;
     meta["ompl_range"] = o.ompl_range > 0 ? o.ompl_range : t.range;
+    meta["ompl_lambda"] = o.ompl_lambda > 0 ? o.ompl_lambda : t.lambda;
+    meta["ompl_sampler"] = o.ompl_stock_sampler ? "OMPL ProjectedStateSampler (projected, clamped to the bounds)"
+                                                : "projected and redrawn until inside the bounds";
+    meta["ompl_interpolation"] =
+        ompl_truncated(o, spec.name) ? "truncated at the range (state reached kept)" : "stock (whole geodesic, or nothing)";
     meta["ompl_timeout_s"] = o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout;
     if (o.baseline_limit > 0)
       meta["baseline_limit"] = std::string("OMPL planners ran on the first ") + std::to_string(o.baseline_limit) +
@@ -440,6 +471,12 @@ const Register bench{
        app.add_option("--timeout", o->timeout, "Seconds per problem and planner")->capture_default_str();
        app.add_option("--ompl-delta", o->ompl_delta, "OMPL ProjectedStateSpace delta (default: the suite's swept value)");
        app.add_option("--ompl-range", o->ompl_range, "OMPL RRTConnect range (default: the suite's swept value)");
+       app.add_option("--ompl-lambda", o->ompl_lambda, "OMPL ProjectedStateSpace lambda (> 1; default: the suite's value)");
+       app.add_option("--ompl-interpolation", o->ompl_interpolation,
+                      "OMPL extension: stock (walk to the sample, all or nothing) or truncated (walk the range, keep the "
+                      "state reached); default: truncated for bimanual/humanoid, stock otherwise");
+       app.add_flag("--ompl-stock-sampler", o->ompl_stock_sampler,
+                    "OMPL's own ProjectedStateSampler (clamps projected samples to the bounds, off the manifold)");
        app.add_option("--seed", o->seed, "Base seed (problem or seed i uses seed + i)")->capture_default_str();
        app.add_flag("--save-paths", o->save_paths, "Store every path in results.jsonl");
        app.add_option("-o,--out", o->out, "Output directory (default: bench-<suite>)");

@@ -20,7 +20,7 @@ import tempfile
 def run_cell(args, suite, delta, rng, tmp):
     out = os.path.join(tmp, f"{suite}-{delta}-{rng}")
     cmd = [args.vcmp, "bench", "--planners", "ompl", "--timeout", str(args.timeout), "--ompl-delta", str(delta),
-           "--ompl-range", str(rng), "--seed", str(args.seed), "-o", out]
+           "--ompl-range", str(rng), "--seed", str(args.seed), "-o", out] + args.ompl_args.split()
     name = suite
     if suite.endswith("+ko"):
         name = suite[:-3]
@@ -58,6 +58,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=3, help="whole-body suites: seeds per task")
     ap.add_argument("--timeout", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--ompl-args", default="", help="extra bench arguments per cell, e.g. '--ompl-lambda 5 --ompl-interpolation stock'")
     ap.add_argument("-o", "--out", required=True)
     ap.add_argument("--report-only", action="store_true", help="rewrite OUT/sweep.md from OUT/sweep.json")
     args = ap.parse_args()

@@ -57,8 +57,8 @@ else
   runs=(
     "plane-builtin|--suite plane --timeout 10|ompl,ompl-vcmp-projection|"
     "maze-builtin|--suite maze --timeout 5|ompl|--baseline-timeout 30 --baseline-limit 20"
-    "bimanual|--suite bimanual --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 1"
-    "humanoid|--suite humanoid --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 1"
+    "bimanual|--suite bimanual --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 3"
+    "humanoid|--suite humanoid --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 2"
     "plane-spherized|--suite plane --timeout 10 ${spherized[*]}|ompl|"
     "pp-builtin|--suite pp --timeout 10|ompl|"
     "lp-builtin|--suite lp --timeout 10|ompl|"

@@ -35,6 +35,9 @@ def main():
                      + (f" (OMPL {meta['ompl_timeout_s']} s)" if "ompl_timeout_s" in meta else "") + ", "
                      f"load average {meta.get('load_average_start', '?')} -> {meta.get('load_average_end', '?')}"
                      + (f", OMPL delta {meta['ompl_delta']} range {meta['ompl_range']}" if "ompl_delta" in meta else "")
+                     + (f" lambda {meta['ompl_lambda']}" if "ompl_lambda" in meta else "")
+                     + (f", OMPL samples: {meta['ompl_sampler']}" if "ompl_sampler" in meta else "")
+                     + (f", OMPL extension: {meta['ompl_interpolation']}" if "ompl_interpolation" in meta else "")
                      + (f"; {meta['baseline_limit']}" if "baseline_limit" in meta else ""))
         for group, rows in s["suites"].items():
             for r in rows:

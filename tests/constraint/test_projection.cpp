@@ -224,3 +224,39 @@ TEST(Projection, ClampedFloatStaysInsideDoubleLimits) {
 
 }  // namespace
 }  // namespace vcmp
+
+namespace vcmp {
+namespace {
+
+// The InnerLM step sums J J^T and J^T b over each constraint's columns only
+// (detail::constraint_columns); every other column of the double-precision Jacobian must be zero,
+// and on Digit the hands and rods use few columns (the shared base/torso prefix cancels).
+TEST(Projection, ConstraintColumnsCoverTheJacobian) {
+  for (int which = 0; which < 4; ++which) {
+    const auto& p = problem(which);
+    const ConstraintSet& set = *p.set;
+    const int nd = set.dof();
+    const auto seeds = problems::seeds(p, 8, 0.3, 5 + which);
+    std::vector<double> value, residual, J;
+    for (const auto& q : seeds) {
+      evaluate_reference(set, q, value, residual, &J);
+      int row = 0;
+      for (const Constraint& c : set.constraints()) {
+        const std::vector<int> cols = detail::constraint_columns(set, c);
+        std::vector<bool> used(nd, false);
+        for (int col : cols) used[col] = true;
+        for (int r = 0; r < c.rows; ++r)
+          for (int col = 0; col < nd; ++col)
+            if (!used[col]) EXPECT_LT(std::abs(J[(row + r) * nd + col]), 1e-9) << p.name << " " << c.name << " column " << col;
+        row += c.rows;
+      }
+    }
+  }
+  const ConstraintSet& digit = *problem(3).set;
+  for (const Constraint& c : digit.constraints())
+    if (c.type == ConstraintType::Distance || c.base_frame >= 0)
+      EXPECT_LT(static_cast<int>(detail::constraint_columns(digit, c).size()), digit.dof() / 3) << c.name;
+}
+
+}  // namespace
+}  // namespace vcmp

@@ -166,7 +166,8 @@ void distance_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f
 template <class V>
 void evaluate(const ConstraintSet& set, const Constraint& c, const V* q, EvalScratch<V>& s, V* e, V* J) {
   const int nd = set.dof();
-  for (int i = 0; i < c.rows * nd; ++i) J[i] = V(0);
+  if (c.type == ConstraintType::User)  // the built-in kinds write every entry
+    for (int i = 0; i < c.rows * nd; ++i) J[i] = V(0);
   V* f = s.value.data();
   switch (c.type) {
     case ConstraintType::Pose:

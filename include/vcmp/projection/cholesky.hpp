@@ -56,6 +56,7 @@ void solve_spd(V* A, V* b, int n) {
     VCMP_CHOL_CASE(12)
     VCMP_CHOL_CASE(14)
     VCMP_CHOL_CASE(16)
+    VCMP_CHOL_CASE(22)  // Digit: feet, CoM, rods, hands
 #undef VCMP_CHOL_CASE
     default:
       return cholesky_solve<0>(A, b, n);

@@ -50,6 +50,10 @@ class ProjectionScratch {
   std::vector<V> e, J, A, b, dq, seed;
   std::vector<int> union_bodies;
   std::vector<simd::Scalar<V>> lower, upper;  // joint limits in the lane scalar, rounded inward
+  // Sparsity of the Jacobian: the columns each constraint can depend on (dofs on its frames' chains,
+  // minus a shared prefix for relative poses and distances, which cancels), and for each pair (a, b)
+  // of constraints the columns both use (pair_cols[a * size + b]); InnerLM steps sum over these only.
+  std::vector<std::vector<int>> cols, pair_cols;
   // Statistics of the last project() call.
   int iterations = 0;                 // cycles run
   std::uint32_t diverged = 0;         // lanes stopped by the distance guard (bit i = lane i)

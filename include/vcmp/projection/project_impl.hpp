@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <set>
 
@@ -17,6 +18,33 @@ S inward(double limit, bool upper) {
   if (!upper && static_cast<double>(v) < limit) v = std::nextafter(v, std::numeric_limits<S>::infinity());
   if (upper && static_cast<double>(v) > limit) v = std::nextafter(v, -std::numeric_limits<S>::infinity());
   return v;
+}
+
+/// Columns (dofs) constraint c's Jacobian can have non-zero: the dofs of the bodies on its frame's
+/// chain, or, for a relative pose or a distance, on either chain but not both (the shared prefix
+/// moves both frames rigidly and cancels). All dofs for CoM and user constraints. Sorted.
+inline std::vector<int> constraint_columns(const ConstraintSet& set, const Constraint& c) {
+  const Model* m = set.model();
+  std::vector<int> all(set.dof());
+  for (int j = 0; j < set.dof(); ++j) all[j] = j;
+  if (!m || c.type == ConstraintType::ComPolygon || c.type == ConstraintType::User) return all;
+  auto chain = [&](int frame) -> std::vector<int> {
+    if (frame < 0) return {};
+    const int body = m->frames[frame].body;
+    if (body < 0) return {};
+    std::vector<int> ch = m->bodies[body].chain;
+    std::sort(ch.begin(), ch.end());
+    return ch;
+  };
+  const std::vector<int> a = chain(c.frame);
+  const int other = c.type == ConstraintType::Pose ? c.base_frame : c.type == ConstraintType::Distance ? c.frame_b : -1;
+  const std::vector<int> b = chain(other);
+  std::vector<int> bodies;
+  std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(bodies));
+  std::set<int> dofs;
+  for (int body : bodies)
+    if (m->bodies[body].dof >= 0) dofs.insert(m->bodies[body].dof);
+  return {dofs.begin(), dofs.end()};
 }
 
 }  // namespace detail
@@ -36,6 +64,12 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   for (const auto& c : set.constraints()) u.insert(c.bodies.begin(), c.bodies.end());
   union_bodies.assign(u.begin(), u.end());
   lane_residual.assign(simd::width<V>, 0.0);
+  const std::size_t m = set.size();
+  for (const auto& c : set.constraints()) cols.push_back(detail::constraint_columns(set, c));
+  pair_cols.resize(m * m);
+  for (std::size_t a = 0; a < m; ++a)
+    for (std::size_t b = 0; b < m; ++b)
+      std::set_intersection(cols[a].begin(), cols[a].end(), cols[b].begin(), cols[b].end(), std::back_inserter(pair_cols[a * m + b]));
   for (int c = 0; c < nd; ++c) {
     lower.push_back(detail::inward<simd::Scalar<V>>(set.lower_limits()[c], false));
     upper.push_back(detail::inward<simd::Scalar<V>>(set.upper_limits()[c], true));
@@ -44,32 +78,55 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
 
 namespace detail {
 
-/// dq = step for residual e (k rows) and Jacobian J (k x n).
+/// dq = step for the residual e and Jacobian J (row-major, n columns) of constraints [first, last)
+/// of the set, their rows stacked in order.
 template <class V>
-void projection_step(const ProjectionSettings& st, int k, int n, const V* e, const V* J, ProjectionScratch<V>& s) {
+void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std::size_t first, std::size_t last, int n, const V* e,
+                     const V* J, ProjectionScratch<V>& s) {
   using S = simd::Scalar<V>;
   const V lambda = lift<V>(st.damping);
   V* A = s.A.data();
   V* b = s.b.data();
   V* dq = s.dq.data();
+  int k = 0;
+  for (std::size_t a = first; a < last; ++a) k += set[a].rows;
   switch (st.method) {
     case ProjectionMethod::InnerLM: {
-      for (int i = 0; i < k; ++i)
-        for (int j = 0; j <= i; ++j) {
-          V acc = V(0);
-          for (int c = 0; c < n; ++c) acc = simd::fma(J[i * n + c], J[j * n + c], acc);
-          A[i * k + j] = acc;
+      // J J^T block by block, each over the columns both constraints use.
+      const std::size_t m = set.size();
+      int ra = 0;
+      for (std::size_t a = first; a < last; ra += set[a].rows, ++a) {
+        int rc = 0;
+        for (std::size_t c = first; c <= a; rc += set[c].rows, ++c) {
+          const std::vector<int>& cols = s.pair_cols[a * m + c];
+          for (int i = 0; i < set[a].rows; ++i) {
+            const V* Ji = J + (ra + i) * n;
+            const int jn = c == a ? i + 1 : set[c].rows;
+            for (int j = 0; j < jn; ++j) {
+              const V* Jj = J + (rc + j) * n;
+              V acc = V(0);
+              if (static_cast<int>(cols.size()) == n)  // dense: contiguous
+                for (int col = 0; col < n; ++col) acc = simd::fma(Ji[col], Jj[col], acc);
+              else
+                for (int col : cols) acc = simd::fma(Ji[col], Jj[col], acc);
+              A[(ra + i) * k + rc + j] = acc;
+            }
+          }
         }
+      }
       for (int i = 0; i < k; ++i) {
         A[i * k + i] = A[i * k + i] + lambda;
         b[i] = e[i];
       }
       solve_spd(A, b, k);
-      for (int c = 0; c < n; ++c) {
-        V acc = V(0);
-        for (int i = 0; i < k; ++i) acc = simd::fma(J[i * n + c], b[i], acc);
-        dq[c] = acc;
-      }
+      for (int c = 0; c < n; ++c) dq[c] = V(0);
+      ra = 0;
+      for (std::size_t a = first; a < last; ra += set[a].rows, ++a)
+        for (int col : s.cols[a]) {
+          V acc = dq[col];
+          for (int i = 0; i < set[a].rows; ++i) acc = simd::fma(J[(ra + i) * n + col], b[ra + i], acc);
+          dq[col] = acc;
+        }
       break;
     }
     case ProjectionMethod::OuterLM: {
@@ -156,14 +213,15 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
     worst = V(0);
     if (st.combination == ProjectionCombination::Cyclic || set.size() == 1) {
       M stepped = simd::mask_false<V>();
-      for (const Constraint& c : set.constraints()) {
+      for (std::size_t ci = 0; ci < set.size(); ++ci) {
+        const Constraint& c = set[ci];
         if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, c.bodies);
         evaluate(set, c, q, s.eval, s.e.data(), s.J.data());
         const V r2 = detail::squared_sum(s.e.data(), c.rows);
         worst = simd::max(worst, r2);
         const M need = so3::mask_and<V>(active, r2 > tol2);
         if (!simd::any(need)) continue;
-        detail::projection_step(st, c.rows, n, s.e.data(), s.J.data(), s);
+        detail::projection_step(set, st, ci, ci + 1, n, s.e.data(), s.J.data(), s);
         detail::apply_step(set, st, need, q, s);
         stepped = so3::mask_or<V>(stepped, need);
       }
@@ -183,7 +241,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       converged = so3::mask_or<V>(converged, so3::mask_and<V>(active, ok));
       active = so3::mask_and<V>(active, so3::mask_not<V>(ok));
       if (simd::any(active)) {
-        detail::projection_step(st, row, n, s.e.data(), s.J.data(), s);
+        detail::projection_step(set, st, 0, set.size(), n, s.e.data(), s.J.data(), s);
         detail::apply_step(set, st, active, q, s);
       }
     }

@@ -87,8 +87,11 @@ TEST(BenchSmoke, BaselineLimitRunsOmplOnAPrefix) {
   std::ifstream in(dir / "meta.json");
   const auto meta = nlohmann::json::parse(in);
   EXPECT_EQ(meta.at("commit"), "test");
-  for (const char* k : {"cpu", "cores", "date", "load_average_start", "load_average_end", "ompl_delta", "ompl_range", "baseline_limit"})
+  for (const char* k : {"cpu", "cores", "date", "load_average_start", "load_average_end", "ompl_delta", "ompl_range", "ompl_lambda",
+                        "ompl_sampler", "ompl_interpolation", "baseline_limit"})
     EXPECT_TRUE(meta.contains(k)) << k;
+  for (const auto& r : rs)
+    if (r.at("planner") == "ompl") EXPECT_GT(r.at("ompl_stats").at("projections").get<long>(), 0) << r.dump();
   fs::remove_all(dir);
 }
 
@@ -114,6 +117,8 @@ TEST(BenchSmoke, BadOptionsExit2) {
   EXPECT_EQ(run("bench --suite bimanual --seeds 0"), 2);
   EXPECT_EQ(run("bench --suite humanoid --robot panda"), 2);
   EXPECT_EQ(run("bench --suite plane --meta nokey"), 2);
+  EXPECT_EQ(run("bench --suite plane --ompl-interpolation sideways"), 2);
+  EXPECT_EQ(run("bench --suite plane --ompl-lambda 0.5"), 2);
 }
 
 }  // namespace

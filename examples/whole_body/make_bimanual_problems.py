@@ -52,7 +52,8 @@ def problem(a, b):
             "lower": [-0.001] * 6,
             "upper": [0.001] * 6,
         }],
-        "planner": {"range": 1.0, "resolution": 0.05, "max_iterations": 20000, "time_limit": 10.0},
+        # edge_attempts 4: bimanual two-stage CPU time per task -18% (30 seeds x 3 tasks, 3 interleaved runs)
+        "planner": {"range": 1.0, "resolution": 0.05, "max_iterations": 20000, "time_limit": 10.0, "edge_attempts": 4},
     }
 
 

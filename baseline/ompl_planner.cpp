@@ -168,6 +168,7 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
     stats_.geodesic_failures += !ok;
     return ok;
   }
+  void set_checker(ob::StateValidityCheckerPtr c) { checker_ = std::move(c); }
   ob::StateSamplerPtr allocDefaultStateSampler() const override {
     if (bounded_) return std::make_shared<BoundedProjectedSampler>(this, attempts_, stats_);
     return ob::ProjectedStateSpace::allocDefaultStateSampler();
@@ -179,7 +180,9 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
 
  private:
   // From `from` toward `to` along the manifold for at most `length` (delta steps, each projected;
-  // stops where a step fails to project, deviates above lambda x delta or makes no progress).
+  // stops before a step that fails to project, deviates above lambda x delta, is invalid (collision,
+  // outside the limits) or makes no progress). Every state it returns is valid.
+  bool si_valid(const ob::State* s) const { return !checker_ || checker_->isValid(s); }
   void walk(const ob::State* from, const ob::State* to, double length, ob::State* out) const {
     ++stats_.geodesics;
     copyState(out, from);
@@ -188,7 +191,7 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
     while (travelled < length && dist > delta_) {
       ob::WrapperStateSpace::interpolate(out, to, delta_ / dist, next);
       double step = 0;
-      if (!constraint_->project(next) || (step = distance(out, next)) > lambda_ * delta_) break;
+      if (!constraint_->project(next) || (step = distance(out, next)) > lambda_ * delta_ || !si_valid(next)) break;
       const double d = distance(next, to);
       if (d >= dist) break;
       copyState(out, next);
@@ -200,6 +203,7 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
 
   bool bounded_, truncated_;
   int attempts_;
+  ob::StateValidityCheckerPtr checker_;
   OmplStats& stats_;
 };
 
@@ -244,7 +248,9 @@ planning::PlanResult plan_ompl(const CollisionModel& collision, const Constraint
     si = std::make_shared<ob::SpaceInformation>(ambient);
     si->setStateValidityCheckingResolution(settings.resolution / std::max(ambient->getMaximumExtent(), 1e-9));
   }
-  si->setStateValidityChecker(std::make_shared<Validity>(si, collision, constrained, stats));
+  auto checker = std::make_shared<Validity>(si, collision, constrained, stats);
+  si->setStateValidityChecker(checker);
+  if (css) std::static_pointer_cast<CountingProjectedSpace>(css)->set_checker(checker);
   si->setup();
 
   ob::ScopedState<> s(si), g(si);

@@ -324,21 +324,21 @@ void prune_pairs(const Model& m, PackedRobot& R) {
 std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<Attachment>& atts, bool self_collision) {
   auto out = std::make_shared<PackedRobot>();
   PackedRobot& R = *out;
+  // Robot spheres keep their Model index (the checker reads their centres from the FK's arrays).
+  for (const Sphere& sp : m.spheres) {
+    R.x.push_back(static_cast<float>(sp.centre.x));
+    R.y.push_back(static_cast<float>(sp.centre.y));
+    R.z.push_back(static_cast<float>(sp.centre.z));
+    R.r.push_back(static_cast<float>(sp.radius));
+  }
   for (int i = 0; i < static_cast<int>(m.collision_links.size()); ++i) {
     const CollisionLink& cl = m.collision_links[i];
     PackedLink l;
     l.name = cl.name;
     l.body = cl.body;
     l.source = i;
-    l.begin = static_cast<int>(R.x.size());
-    for (int s = cl.sphere_begin; s < cl.sphere_end; ++s) {
-      const Sphere& sp = m.spheres[s];
-      R.x.push_back(static_cast<float>(sp.centre.x));
-      R.y.push_back(static_cast<float>(sp.centre.y));
-      R.z.push_back(static_cast<float>(sp.centre.z));
-      R.r.push_back(static_cast<float>(sp.radius));
-    }
-    l.end = static_cast<int>(R.x.size());
+    l.begin = cl.sphere_begin;
+    l.end = cl.sphere_end;
     set_bound(l, cl.bound_centre, cl.bound_radius);
     R.links.push_back(l);
   }
@@ -448,19 +448,22 @@ CollisionScratch<V>::CollisionScratch(const CollisionModel& cm) : kin(cm.model()
 template <class V>
 void CollisionScratch<V>::fit(const CollisionModel& cm) {
   const auto& R = cm.packed_robot();
-  if (kin.body_pose.size() != cm.model().bodies.size() || kin.sx.size() != cm.model().spheres.size()) kin = KinematicsData<V>(cm.model());
+  const Model& m = cm.model();
+  if (kin.body_pose.size() != m.bodies.size() || kin.steps.size() != m.bodies.size() || kin.sx.size() < m.spheres.size())
+    kin = KinematicsData<V>(m);
+  // Attachment spheres follow the robot's in the FK's centre arrays (the FK writes only the first
+  // m.spheres.size()).
+  if (kin.sx.size() != R.x.size()) {
+    kin.sx.resize(R.x.size());
+    kin.sy.resize(R.x.size());
+    kin.sz.resize(R.x.size());
+  }
   if (lx.size() != R.links.size()) {
     lx.resize(R.links.size());
     ly.resize(R.links.size());
     lz.resize(R.links.size());
-    placed.resize(R.links.size());
   }
-  if (sx.size() != R.x.size()) {
-    sx.resize(R.x.size());
-    sy.resize(R.x.size());
-    sz.resize(R.x.size());
-  }
-  if (static_cast<int>(q.size()) != cm.model().dof_count()) q.resize(cm.model().dof_count());
+  if (static_cast<int>(q.size()) != m.dof_count()) q.resize(m.dof_count());
 }
 
 // ---- model -----------------------------------------------------------------------------------
@@ -500,28 +503,24 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
   for (int j : R.bounded) alive = mask_and(alive, mask_and(q[j] >= V(R.lower[j]), q[j] <= V(R.upper[j])));
   if (stop_at_first ? !simd::all(alive) : !simd::any(alive)) return alive;
 
-  forward_kinematics(*model_, q, s.kin);
+  forward_kinematics_spheres(*model_, q, s.kin);
+  const V *X = s.kin.sx.data(), *Y = s.kin.sy.data(), *Z = s.kin.sz.data();
   const int nl = static_cast<int>(R.links.size());
   for (int l = 0; l < nl; ++l) {
     const PackedLink& L = R.links[l];
-    const Vec3<V> c = place(s.kin.body_pose[L.body], L.c[0], L.c[1], L.c[2]);
+    const Transform<V>& t = s.kin.body_pose[L.body];
+    const Vec3<V> c = place(t, L.c[0], L.c[1], L.c[2]);
     s.lx[l] = c.x;
     s.ly[l] = c.y;
     s.lz[l] = c.z;
-    s.placed[l] = 0;
-  }
-  auto place_spheres = [&](int l) {
-    if (s.placed[l]) return;
-    s.placed[l] = 1;
-    const PackedLink& L = R.links[l];
-    const Transform<V>& t = s.kin.body_pose[L.body];
+    if (!L.attachment) continue;
     for (int i = L.begin; i < L.end; ++i) {
-      const Vec3<V> c = place(t, R.x[i], R.y[i], R.z[i]);
-      s.sx[i] = c.x;
-      s.sy[i] = c.y;
-      s.sz[i] = c.z;
+      const Vec3<V> p = place(t, R.x[i], R.y[i], R.z[i]);
+      s.kin.sx[i] = p.x;
+      s.kin.sy[i] = p.y;
+      s.kin.sz[i] = p.z;
     }
-  };
+  }
   // Removes hit lanes; true when checking can stop.
   auto kill = [&](const M& hit) {
     alive = mask_andnot(alive, hit);
@@ -549,9 +548,8 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
           const collision::PackedObstacle& o = E.obstacles[k];
           const M hb = mask_and(collision::ball_hits(o, cx, cy, cz, L.radius), alive);
           if (!simd::any(hb)) continue;
-          place_spheres(l);
           for (int i = L.begin; i < L.end; ++i) {
-            const M h = mask_and(collision::ball_hits(o, s.sx[i], s.sy[i], s.sz[i], R.r[i]), hb);
+            const M h = mask_and(collision::ball_hits(o, X[i], Y[i], Z[i], R.r[i]), hb);
             if (simd::any(h) && kill(h)) return alive;
           }
         }
@@ -566,16 +564,14 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
     const V &bx = s.lx[P.b], &by = s.ly[P.b], &bz = s.lz[P.b];
     const M hb = mask_and(collision::balls_overlap(s.lx[P.a], s.ly[P.a], s.lz[P.a], bx, by, bz, A.radius + B.radius), alive);
     if (!simd::any(hb)) continue;
-    place_spheres(P.a);
-    place_spheres(P.b);
     for (int c = P.begin; c < P.end; ++c) {
       const collision::Candidate& C = R.candidates[c];
       const int i = C.sphere;
-      const M h1 = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], bx, by, bz, R.r[i] + B.radius), hb);
+      const M h1 = mask_and(collision::balls_overlap(X[i], Y[i], Z[i], bx, by, bz, R.r[i] + B.radius), hb);
       if (!simd::any(h1)) continue;
       for (int k = C.begin; k < C.end; ++k) {
         const int j = R.partners[k];
-        const M h = mask_and(collision::balls_overlap(s.sx[i], s.sy[i], s.sz[i], s.sx[j], s.sy[j], s.sz[j], R.r[i] + R.r[j]), h1);
+        const M h = mask_and(collision::balls_overlap(X[i], Y[i], Z[i], X[j], Y[j], Z[j], R.r[i] + R.r[j]), h1);
         if (simd::any(h) && kill(h)) return alive;
       }
     }

@@ -93,12 +93,10 @@ struct PackedRobot {
 /// from the same robot); it adapts itself if used with a model that has more links.
 template <class V>
 struct CollisionScratch {
-  KinematicsData<V> kin;
-  std::vector<V> lx, ly, lz;          // link bounding-sphere centres (world)
-  std::vector<V> sx, sy, sz;          // sphere centres (world), filled on demand
-  std::vector<unsigned char> placed;  // per link: its spheres are placed
-  std::vector<V> q;                   // configurations for motion validation
-  std::vector<int> order;             // coarse-to-fine batch order
+  KinematicsData<V> kin;      // kin.sx/sy/sz: every sphere centre (world), attachments after the robot's
+  std::vector<V> lx, ly, lz;  // link bounding-sphere centres (world)
+  std::vector<V> q;           // configurations for motion validation
+  std::vector<int> order;     // coarse-to-fine batch order
   std::vector<std::pair<int, int>> spans;
   explicit CollisionScratch(const CollisionModel& cm);
   void fit(const CollisionModel& cm);

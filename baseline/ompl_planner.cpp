@@ -168,7 +168,6 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
     stats_.geodesic_failures += !ok;
     return ok;
   }
-  void set_checker(ob::StateValidityCheckerPtr c) { checker_ = std::move(c); }
   ob::StateSamplerPtr allocDefaultStateSampler() const override {
     if (bounded_) return std::make_shared<BoundedProjectedSampler>(this, attempts_, stats_);
     return ob::ProjectedStateSpace::allocDefaultStateSampler();
@@ -180,9 +179,7 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
 
  private:
   // From `from` toward `to` along the manifold for at most `length` (delta steps, each projected;
-  // stops before a step that fails to project, deviates above lambda x delta, is invalid (collision,
-  // outside the limits) or makes no progress). Every state it returns is valid.
-  bool si_valid(const ob::State* s) const { return !checker_ || checker_->isValid(s); }
+  // stops where a step fails to project, deviates above lambda x delta or makes no progress).
   void walk(const ob::State* from, const ob::State* to, double length, ob::State* out) const {
     ++stats_.geodesics;
     copyState(out, from);
@@ -191,7 +188,7 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
     while (travelled < length && dist > delta_) {
       ob::WrapperStateSpace::interpolate(out, to, delta_ / dist, next);
       double step = 0;
-      if (!constraint_->project(next) || (step = distance(out, next)) > lambda_ * delta_ || !si_valid(next)) break;
+      if (!constraint_->project(next) || (step = distance(out, next)) > lambda_ * delta_) break;
       const double d = distance(next, to);
       if (d >= dist) break;
       copyState(out, next);
@@ -203,7 +200,6 @@ class CountingProjectedSpace : public ob::ProjectedStateSpace {
 
   bool bounded_, truncated_;
   int attempts_;
-  ob::StateValidityCheckerPtr checker_;
   OmplStats& stats_;
 };
 
@@ -248,9 +244,7 @@ planning::PlanResult plan_ompl(const CollisionModel& collision, const Constraint
     si = std::make_shared<ob::SpaceInformation>(ambient);
     si->setStateValidityCheckingResolution(settings.resolution / std::max(ambient->getMaximumExtent(), 1e-9));
   }
-  auto checker = std::make_shared<Validity>(si, collision, constrained, stats);
-  si->setStateValidityChecker(checker);
-  if (css) std::static_pointer_cast<CountingProjectedSpace>(css)->set_checker(checker);
+  si->setStateValidityChecker(std::make_shared<Validity>(si, collision, constrained, stats));
   si->setup();
 
   ob::ScopedState<> s(si), g(si);

@@ -36,7 +36,7 @@ struct OmplSettings {
   int sample_attempts = 1000;
   // Constrained: RRTConnect's extension walks the manifold toward the sample only for its range (the
   // walk is OMPL's: delta steps, each projected, stopping on a deviation above lambda x delta or no
-  // progress; also before an invalid state) and keeps the state reached. Stock ConstrainedStateSpace::interpolate walks the whole
+  // progress) and keeps the state reached. Stock ConstrainedStateSpace::interpolate walks the whole
   // way to the sample and, when the walk stalls before it (a local minimum of the distance on the
   // manifold, common over long whole-body distances), returns the tree state: nothing is added.
   bool truncated_interpolation = false;

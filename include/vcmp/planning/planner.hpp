@@ -36,7 +36,7 @@ struct PlannerSettings {
   bool balance = true;          // extend the smaller tree
   bool partial_extend = false;  // constrained: keep the valid prefix of an edge that hits an obstacle
   int partial_min_points = 2;   // ... if it has at least this many dense points
-  int edge_attempts = 1;        // two-stage: candidates whose edge is tried before the extension fails
+  int edge_attempts = 16;       // two-stage: valid candidates whose edge is tried before the extension fails (16: all lanes)
   bool simplify = true;         // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.

@@ -260,3 +260,36 @@ TEST(Projection, ConstraintColumnsCoverTheJacobian) {
 
 }  // namespace
 }  // namespace vcmp
+
+namespace vcmp {
+namespace {
+
+// The InnerLM step (own columns per constraint pair, hinge rows inside their bounds in every lane
+// left out) equals the dense damped step J^T (J J^T + lambda I)^-1 e solved by Eigen.
+TEST(Projection, StepMatchesDenseSolve) {
+  for (int which : {2, 3}) {
+    const auto& p = problem(which);
+    const ConstraintSet& set = *p.set;
+    const int n = set.dof(), k = set.rows();
+    ProjectionScratch<double> s(set);
+    ProjectionSettings st;
+    st.damping = 1e-3;
+    for (const auto& q : problems::seeds(p, 8, 0.3, 77 + which)) {
+      forward_kinematics(*set.model(), q.data(), *s.eval.kin);
+      int row = 0;
+      for (const Constraint& c : set.constraints()) {
+        evaluate(set, c, q.data(), s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n);
+        row += c.rows;
+      }
+      const Eigen::MatrixXd J = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(s.J.data(), k, n);
+      const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(s.e.data(), k);
+      const Eigen::MatrixXd A = J * J.transpose() + st.damping * Eigen::MatrixXd::Identity(k, k);
+      const Eigen::VectorXd want = J.transpose() * A.llt().solve(e);
+      detail::projection_step(set, st, 0, set.size(), n, s.e.data(), s.J.data(), s);
+      for (int c = 0; c < n; ++c) EXPECT_NEAR(s.dq[c], want[c], 1e-8 * (1 + std::abs(want[c]))) << p.name << " column " << c;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vcmp

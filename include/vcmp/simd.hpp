@@ -177,26 +177,35 @@ inline V clamp(const V& a, const V& lo, const V& hi) {
   return min(max(a, lo), hi);
 }
 namespace detail {
-/// sin and cos of k * pi / 2 for integral k (lane-wise table look-up of k mod 4).
+/// sin and cos of (k pi/2 + r) from sr = sin r and cr = cos r, for integral k: a swap where k is
+/// odd and sign flips by k mod 4 (blends and bit operations, which leave the FMA units free).
 template <class V>
-inline std::pair<V, V> quarter_turns(const V& k) {
-  if constexpr (is_scalar<V>) {
+inline std::pair<V, V> quadrant(const V& k, const V& sr, const V& cr) {
+  if constexpr (is_scalar<V>) {  // table look-up (branches would mispredict on random angles)
     static constexpr float table[5] = {0, 1, 0, -1, 0};
     const int i = static_cast<int>(k) & 3;
-    return {table[i], table[i + 1]};
+    const V sk = table[i], ck = table[i + 1];
+    return {std::fma(sk, cr, ck * sr), std::fma(-sk, sr, ck * cr)};
   } else if constexpr (width<V> == 16) {
 #if defined(__AVX512F__)
-    const __m512i i = _mm512_maskz_cvttps_epi32(0xffff, k);  // maskz: GCC 12 warns on the unmasked form's undefined source
-    const __m512 s = _mm512_setr_ps(0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1);
-    const __m512 c = _mm512_setr_ps(1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0);
-    return {V(_mm512_maskz_permutexvar_ps(0xffff, i, s)), V(_mm512_maskz_permutexvar_ps(0xffff, i, c))};
+    const __m512i i = _mm512_maskz_cvttps_epi32(0xffff, k);  // maskz (here and below): GCC 12 warns on the unmasked forms' undefined source
+    const __mmask16 odd = _mm512_test_epi32_mask(i, _mm512_set1_epi32(1));
+    const __m512i sign = _mm512_set1_epi32(static_cast<int>(0x80000000u));
+    const __m512i sin_sign = _mm512_and_si512(_mm512_maskz_slli_epi32(0xffff, i, 30), sign);
+    const __m512i cos_sign = _mm512_and_si512(_mm512_maskz_slli_epi32(0xffff, _mm512_add_epi32(i, _mm512_set1_epi32(1)), 30), sign);
+    const __m512 s = _mm512_mask_blend_ps(odd, sr, cr), c = _mm512_mask_blend_ps(odd, cr, sr);
+    return {V(_mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(s), sin_sign))),
+            V(_mm512_castsi512_ps(_mm512_xor_si512(_mm512_castps_si512(c), cos_sign)))};
 #endif
   } else {
 #if defined(__AVX2__)
     const __m256i i = _mm256_cvttps_epi32(k);
-    const __m256 s = _mm256_setr_ps(0, 1, 0, -1, 0, 1, 0, -1);
-    const __m256 c = _mm256_setr_ps(1, 0, -1, 0, 1, 0, -1, 0);
-    return {V(_mm256_permutevar8x32_ps(s, i)), V(_mm256_permutevar8x32_ps(c, i))};
+    const __m256 odd = _mm256_castsi256_ps(_mm256_slli_epi32(i, 31));  // blendv reads the sign bit
+    const __m256i sign = _mm256_set1_epi32(static_cast<int>(0x80000000u));
+    const __m256i sin_sign = _mm256_and_si256(_mm256_slli_epi32(i, 30), sign);
+    const __m256i cos_sign = _mm256_and_si256(_mm256_slli_epi32(_mm256_add_epi32(i, _mm256_set1_epi32(1)), 30), sign);
+    const __m256 s = _mm256_blendv_ps(sr, cr, odd), c = _mm256_blendv_ps(cr, sr, odd);
+    return {V(_mm256_xor_ps(s, _mm256_castsi256_ps(sin_sign))), V(_mm256_xor_ps(c, _mm256_castsi256_ps(cos_sign)))};
 #endif
   }
 }
@@ -249,8 +258,7 @@ inline std::pair<V, V> sincos(const V& a) {
     const V u = r * r;
     const V sr = fma(r * u, fma(fma(V(-1.95828557e-4f), u, V(8.33272468e-3f)), u, V(-0.166666642f)), r);
     const V cr = fma(u * u, fma(fma(V(2.45428964e-5f), u, V(-1.38882792e-3f)), u, V(0.0416666642f)), fnma(V(0.5f), u, V(1)));
-    const auto [sk, ck] = detail::quarter_turns(k);
-    return {fma(sk, cr, ck * sr), fnma(sk, sr, ck * cr)};
+    return detail::quadrant(k, sr, cr);
   }
 }
 template <class V>

@@ -317,15 +317,36 @@ inline void update_body_pose(const Model& m, const V* q, KinematicsData<V>& d, i
   detail::store_pose(d, b, r, p);
 }
 
+namespace detail {
+
+/// One pass over the moving bodies: each pose stays in registers for its chained child. Stores
+/// every pose (StoreAll) or only those of bodies with a later unchained child; places the spheres
+/// (Spheres) while the pose is in registers.
+template <bool StoreAll, bool Spheres, class V>
+VCMP_INLINE void kinematics_pass(const V* q, KinematicsData<V>& d) {
+  // Pose of the previous moving body. Initialised without a loop: GCC 12 then keeps it in registers.
+  V r[9] = {V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0)}, p[3] = {V(0), V(0), V(0)};
+  for (const int b : d.moving) {
+    const auto& st = d.steps[b];
+    V nr[9], np[3];
+    if (st.chained)
+      chained_body_pose(q, d, b, r, p, nr, np);
+    else
+      body_pose(q, d, b, nr, np);
+    for (int i = 0; i < 9; ++i) r[i] = nr[i];
+    for (int i = 0; i < 3; ++i) p[i] = np[i];
+    if (StoreAll || st.kept) store_pose(d, b, r, p);
+    if constexpr (Spheres) place_spheres(d, b, r, p);
+  }
+}
+
+}  // namespace detail
+
 /// World poses of all bodies.
 template <class V>
 void forward_kinematics(const Model& m, const V* q, KinematicsData<V>& d) {
   (void)m;
-  for (const int b : d.moving) {
-    V r[9], p[3];
-    detail::body_pose(q, d, b, r, p);
-    detail::store_pose(d, b, r, p);
-  }
+  detail::kinematics_pass<true, false>(q, d);
 }
 
 /// World poses of all bodies and the world centres of all collision spheres, each body's spheres
@@ -333,35 +354,17 @@ void forward_kinematics(const Model& m, const V* q, KinematicsData<V>& d) {
 template <class V>
 void forward_kinematics_spheres(const Model& m, const V* q, KinematicsData<V>& d) {
   (void)m;
-  for (const int b : d.moving) {
-    V r[9], p[3];
-    detail::body_pose(q, d, b, r, p);
-    detail::store_pose(d, b, r, p);
-    detail::place_spheres(d, b, r, p);
-  }
+  detail::kinematics_pass<true, true>(q, d);
 }
 
 /// World centres of all collision spheres (d.sx, d.sy, d.sz) for callers that need no link
-/// poses: as forward_kinematics_spheres, but each pose stays in registers for its chained child
-/// and only the poses of bodies with a later unchained child are stored. d.body_pose is left
-/// stale for the other bodies (frame_pose, Jacobians and centre of mass need forward_kinematics).
+/// poses (e.g. collision checking): as forward_kinematics_spheres, but only the poses of bodies
+/// with a later unchained child are stored. d.body_pose is otherwise left stale (frame_pose,
+/// Jacobians and centre of mass need forward_kinematics).
 template <class V>
 void forward_kinematics_sphere_centres(const Model& m, const V* q, KinematicsData<V>& d) {
   (void)m;
-  // Pose of the previous moving body. Initialised without a loop: GCC 12 then keeps it in registers.
-  V r[9] = {V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0)}, p[3] = {V(0), V(0), V(0)};
-  for (const int b : d.moving) {
-    const auto& st = d.steps[b];
-    V nr[9], np[3];
-    if (st.chained)
-      detail::chained_body_pose(q, d, b, r, p, nr, np);
-    else
-      detail::body_pose(q, d, b, nr, np);
-    for (int i = 0; i < 9; ++i) r[i] = nr[i];
-    for (int i = 0; i < 3; ++i) p[i] = np[i];
-    if (st.kept) detail::store_pose(d, b, r, p);
-    detail::place_spheres(d, b, r, p);
-  }
+  detail::kinematics_pass<false, true>(q, d);
 }
 
 /// World poses of the listed bodies only (topological order, every needed ancestor listed).

@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <numbers>
 #include <numeric>
 #include <set>
@@ -297,31 +299,89 @@ bool may_reach(const Reach& r, const Vec3d& pa, const Vec3d& pb, double reach) {
   return false;
 }
 
-// Fills R.pairs/candidates/partners from the link pairs (attachment pairs, then self pairs).
-void prune_pairs(const Model& m, PackedRobot& R) {
+// The reach analysis of one link pair: (sphere of A, its partners in B) as offsets within the links.
+using PairReach = std::vector<std::pair<int, std::vector<int>>>;
+
+PairReach analyse_pair(const Reach& r, const PackedRobot& R, const PackedLink& A, const PackedLink& B) {
   auto centre = [&](int i) { return Vec3d{R.x[i], R.y[i], R.z[i]}; };
+  const Vec3d ca{A.c[0], A.c[1], A.c[2]}, cb{B.c[0], B.c[1], B.c[2]};
+  PairReach out;
+  if (!may_reach(r, ca, cb, A.radius + B.radius + kReachMargin)) return out;
+  for (int i = A.begin; i < A.end; ++i) {
+    if (!may_reach(r, centre(i), cb, R.r[i] + B.radius + kReachMargin)) continue;
+    std::vector<int> parts;
+    for (int j = B.begin; j < B.end; ++j)
+      if (may_reach(r, centre(i), centre(j), R.r[i] + R.r[j] + kReachMargin)) parts.push_back(j - B.begin);
+    if (!parts.empty()) out.emplace_back(i - A.begin, std::move(parts));
+  }
+  return out;
+}
+
+// Everything analyse_pair reads, as bytes: equal keys give equal results.
+std::string pair_key(const Reach& r, const PackedRobot& R, const PackedLink& A, const PackedLink& B) {
+  std::string k;
+  auto put = [&](const auto& v) { k.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  put(r.valid);
+  for (const auto* side : {&r.a, &r.b}) {
+    put(side->size());
+    for (const PathJoint& j : *side) {
+      put(j.origin->r);
+      put(j.origin->p);
+      put(j.type);
+      put(j.lo);
+      put(j.hi);
+    }
+  }
+  for (const PackedLink* L : {&A, &B}) {
+    put(L->c);
+    put(L->radius);
+    put(L->end - L->begin);
+    for (int i = L->begin; i < L->end; ++i) put(std::array<float, 4>{R.x[i], R.y[i], R.z[i], R.r[i]});
+  }
+  return k;
+}
+
+// Process-wide memo of analyse_pair (a robot loaded again, or with another attachment, repeats
+// most pairs): the analysis is tens of milliseconds per robot.
+PairReach cached_pair(const Reach& r, const PackedRobot& R, const PackedLink& A, const PackedLink& B) {
+  static std::mutex mutex;
+  static std::map<std::string, PairReach> cache;
+  constexpr std::size_t kMaxEntries = 4096;
+  std::string key = pair_key(r, R, A, B);
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
+  PairReach out = analyse_pair(r, R, A, B);
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (cache.size() >= kMaxEntries) cache.clear();
+  cache.emplace(std::move(key), out);
+  return out;
+}
+
+// Fills R.pairs/candidates/partners from the link pairs (attachment pairs, then self pairs).
+void prune_pairs(const Model& m, PackedRobot& R, bool use_cache) {
   std::vector<std::pair<int, int>> all = R.attach_pairs;
   all.insert(all.end(), R.self_pairs.begin(), R.self_pairs.end());
   for (const auto& [a, b] : all) {
     const PackedLink &A = R.links[a], &B = R.links[b];
     const Reach r = reach_paths(m, A.body, B.body);
-    const Vec3d ca{A.c[0], A.c[1], A.c[2]}, cb{B.c[0], B.c[1], B.c[2]};
-    if (!may_reach(r, ca, cb, A.radius + B.radius + kReachMargin)) continue;
+    const PairReach pr = use_cache ? cached_pair(r, R, A, B) : analyse_pair(r, R, A, B);
+    if (pr.empty()) continue;
     collision::LinkPair P{a, b, static_cast<int>(R.candidates.size()), 0};
-    for (int i = A.begin; i < A.end; ++i) {
-      if (!may_reach(r, centre(i), cb, R.r[i] + B.radius + kReachMargin)) continue;
-      collision::Candidate c{i, static_cast<int>(R.partners.size()), 0};
-      for (int j = B.begin; j < B.end; ++j)
-        if (may_reach(r, centre(i), centre(j), R.r[i] + R.r[j] + kReachMargin)) R.partners.push_back(j);
+    for (const auto& [i, parts] : pr) {
+      collision::Candidate c{A.begin + i, static_cast<int>(R.partners.size()), 0};
+      for (int j : parts) R.partners.push_back(B.begin + j);
       c.end = static_cast<int>(R.partners.size());
-      if (c.end > c.begin) R.candidates.push_back(c);
+      R.candidates.push_back(c);
     }
     P.end = static_cast<int>(R.candidates.size());
-    if (P.end > P.begin) R.pairs.push_back(P);
+    R.pairs.push_back(P);
   }
 }
 
-std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<Attachment>& atts, bool self_collision) {
+std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<Attachment>& atts, bool self_collision,
+                                              bool use_cache = true) {
   auto out = std::make_shared<PackedRobot>();
   PackedRobot& R = *out;
   // Robot spheres keep their Model index (the checker reads their centres from the FK's arrays).
@@ -412,7 +472,7 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
     }
   }
 
-  prune_pairs(m, R);
+  prune_pairs(m, R, use_cache);
 
   const float inf = std::numeric_limits<float>::infinity();
   for (int j = 0; j < m.dof_count(); ++j) {

@@ -208,6 +208,29 @@ TEST(Robot, DroppedSpherePairsNeverTouch) {
   EXPECT_GT(closest, 0.0);
 }
 
+// The reach analysis is memoised process-wide by everything it reads: another load of the same
+// robot gets the same pairs, and a robot with other joint limits gets its own analysis.
+TEST(Robot, PairAnalysisCacheKeepsRobotsApart) {
+  const auto env = std::make_shared<const Environment>();
+  auto lists = [](const CollisionModel& cm) {
+    const auto& R = cm.packed_robot();
+    std::set<std::pair<int, int>> kept;
+    for (const auto& P : R.pairs)
+      for (int c = P.begin; c < P.end; ++c)
+        for (int k = R.candidates[c].begin; k < R.candidates[c].end; ++k) kept.insert({R.candidates[c].sphere, R.partners[k]});
+    return kept;
+  };
+  const auto full = lists(CollisionModel(panda(), env, {pen()}));
+  Model narrow = *panda();
+  narrow.dofs[5].lower = 1.5;  // joint 6 nearly fixed: link 5 and the hand stay apart
+  narrow.dofs[5].upper = 1.51;
+  const auto few = lists(CollisionModel(std::make_shared<const Model>(narrow), env, {pen()}));
+  EXPECT_LT(few.size(), full.size());
+  for (const auto& p : few) EXPECT_TRUE(full.count(p)) << p.first << " " << p.second;
+  const auto again = lists(CollisionModel(std::make_shared<const Model>(*panda()), env, {pen()}));
+  EXPECT_EQ(again, full);
+}
+
 // A configuration with the hand pointing down over the table area (found once, deterministic).
 std::vector<double> hand_down() { return {0.0, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785}; }
 

@@ -20,6 +20,10 @@ float inward(double limit, bool upper) {
     f = std::nextafter(f, upper ? -std::numeric_limits<float>::infinity() : std::numeric_limits<float>::infinity());
   return f;
 }
+/// The first batch of points along a constrained edge is placed at most this fraction of the
+/// resolution apart when the lanes allow it (spare lanes cost nothing; after projection the gaps
+/// then rarely exceed the resolution, so no bisection round is needed).
+constexpr double kEdgeSpacing = 0.5;
 }  // namespace
 
 void PlannerSettings::check() const {
@@ -214,6 +218,12 @@ std::uint32_t Planner<V>::check_valid(const float* pts, int n) {
 }
 
 template <class V>
+bool Planner<V>::all_valid(const float* pts, int n) {
+  load_batch(pts, n);  // lanes past n repeat the last point
+  return space_->all_valid(batch_.data());
+}
+
+template <class V>
 std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane) {
   load_batch(pts, n);
   const std::uint32_t lanes = n >= 32 ? ~0u : ((1u << n) - 1u);
@@ -230,6 +240,15 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   const double L = dist(a, b);
   const double res = s_.resolution;
   auto full = [](int k) { return k >= 32 ? ~0u : ((1u << k) - 1u); };
+  // a + t (b - a) in float can round one ulp past b: interpolated points are clamped to the
+  // limits rounded inward (a projection that takes no step does not clamp them).
+  float lim[2 * 64];
+  const bool clamp = n <= 64;  // (more coordinates than that: unclamped)
+  for (int j = 0; clamp && j < n; ++j) lim[2 * j] = inward(space_->lower(j), false), lim[2 * j + 1] = inward(space_->upper(j), true);
+  auto lerp = [&](int j, float t) {
+    const float x = a[j] + t * (b[j] - a[j]);
+    return clamp ? std::clamp(x, lim[2 * j], lim[2 * j + 1]) : x;
+  };
   if (!space_->constrained()) {
     const int m = std::max(1, static_cast<int>(std::ceil(L / res - 1e-6)));
     if (m > s_.max_edge_points) return false;
@@ -237,7 +256,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
     out.resize(static_cast<std::size_t>(m) * n);
     for (int i = 1; i <= m; ++i) {
       const float t = static_cast<float>(i) / m;
-      for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(i - 1) * n + j] = i == m ? b[j] : a[j] + t * (b[j] - a[j]);
+      for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(i - 1) * n + j] = i == m ? b[j] : lerp(j, t);
     }
     // Coarse to fine: batch r holds points r, r + stride, ... spread over the whole edge.
     const int stride = (checked + W - 1) / W;
@@ -246,7 +265,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
       int k = 0;
       for (int i = r; i < checked; i += stride, ++k)
         std::copy_n(out.data() + static_cast<std::size_t>(i) * n, n, pts_.data() + static_cast<std::size_t>(k) * n);
-      if (k && check_valid(pts_.data(), k) != full(k)) return false;
+      if (k && !all_valid(pts_.data(), k)) return false;
     }
     return true;
   }
@@ -255,22 +274,22 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
     return true;
   }
   // Stage 2: points along the edge, projected at once.
-  int placed = project_end ? W : std::min(W, static_cast<int>(std::ceil(L / res)) - 1);
+  int placed = project_end ? W : std::min(W, static_cast<int>(std::ceil(L / (kEdgeSpacing * res))) - 1);
   placed = std::max(placed, 1);
   const int segments = project_end ? placed : placed + 1;
   pts_.clear();
   pts_.insert(pts_.end(), a, a + n);
   for (int i = 1; i <= placed; ++i) {
     const float t = static_cast<float>(i) / segments;
-    for (int j = 0; j < n; ++j) pts_.push_back(a[j] + t * (b[j] - a[j]));
+    for (int j = 0; j < n; ++j) pts_.push_back(lerp(j, t));
   }
   if (!project_end) pts_.insert(pts_.end(), b, b + n);
   float* p1 = pts_.data() + n;
   const std::uint32_t conv = project_points(p1, placed, false);
   if (!partial && conv != full(placed)) return false;
-  const std::uint32_t good = conv & check_valid(p1, placed);
+  if (!partial && !all_valid(p1, placed)) return false;
+  const std::uint32_t good = partial ? conv & check_valid(p1, placed) : full(placed);
   if (good != full(placed)) {
-    if (!partial) return false;
     // Keep the valid prefix: the edge ends at the last point before the first failure.
     const int keep = std::countr_one(good);
     if (keep < s_.partial_min_points) return false;
@@ -316,7 +335,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
         const float lim = static_cast<float>(s_.refine_ratio) * glen[g0 + l];
         if (dist(u, mpt) > lim || dist(mpt, v) > lim) return false;
       }
-      if (check_valid(mids_.data(), k) != full(k)) return false;
+      if (!all_valid(mids_.data(), k)) return false;
       pts_.insert(pts_.end(), mids_.begin(), mids_.begin() + static_cast<std::ptrdiff_t>(k) * n);
     }
     next_order_.clear();
@@ -465,16 +484,19 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     }
   }
   const float inf = std::numeric_limits<float>::infinity();
-  trees_[0].clear(n);
-  trees_[1].clear(n);
-  trees_[0].add(fs.data(), -1, {}, inf);
-  trees_[1].add(fg.data(), -1, {}, inf);
   int a = 0, na = -1, nb = -1;
   bool solved = false;
   const auto limit_ns = static_cast<std::int64_t>(s_.time_limit * 1e9);
   r.status = Status::IterationLimit;
   std::vector<float> lo(n), hi(n);
   for (int j = 0; j < n; ++j) lo[j] = inward(space_->lower(j), false), hi[j] = inward(space_->upper(j), true);
+  // An endpoint at a joint limit can round past it in float: the tree roots are clamped (the path
+  // still begins and ends at the exact double endpoints).
+  for (int j = 0; j < n; ++j) fs[j] = std::clamp(fs[j], lo[j], hi[j]), fg[j] = std::clamp(fg[j], lo[j], hi[j]);
+  trees_[0].clear(n);
+  trees_[1].clear(n);
+  trees_[0].add(fs.data(), -1, {}, inf);
+  trees_[1].add(fg.data(), -1, {}, inf);
   // Connect: extend t toward target (a node of the other tree) while every step gets closer to it
   // (a projected step may land anywhere within twice the range, so progress is not guaranteed).
   auto connect = [&](Tree& t, const float* goal_node, int& got) {

@@ -2,6 +2,7 @@
 // bad input, and several planners on several threads at once.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,7 @@
 
 #include "vcmp/io/problem.hpp"
 #include "vcmp/io/scene.hpp"
+#include "vcmp/planning/rng.hpp"
 
 using namespace vcmp;
 using json = nlohmann::json;
@@ -87,6 +89,48 @@ TEST(RobotProblems, McvampPlaneSampleImports) {
     EXPECT_EQ(p.model->dof_count(), 7);
     expect_valid(p, plan(p));
   }
+}
+
+TEST(RobotProblems, AllValidAgreesWithTheLaneMask) {
+  // Space::all_valid (used for edges, may stop at the first invalid lane) against all(valid) on
+  // batches in the clutter of the last sample problem (100 cuboids): free, colliding and mixed.
+  const std::string text =
+      R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + R"(plane_problems_sample.json", "index": 64}})";
+  const Problem p = load_problem_string(text, "import.json", kExamples);
+  auto space = p.space<simd::Default>();
+  constexpr int W = simd::width<simd::Default>;
+  const int n = space->dof();
+  planning::Rng rng(3);
+  std::vector<simd::Default> q(n);
+  alignas(64) float col[W];
+  int all = 0, some = 0;
+  for (int b = 0; b < 400; ++b) {
+    const float spread = static_cast<float>(b % 4) * 0.1f;  // small spreads around the start: mostly free batches
+    for (int j = 0; j < n; ++j) {
+      for (int l = 0; l < W; ++l) {
+        const double u = b % 2 ? rng.uniform(space->lower(j), space->upper(j)) : p.start[j] + spread * rng.normal();
+        col[l] = static_cast<float>(std::clamp(u, space->lower(j), space->upper(j)));
+      }
+      q[j] = simd::load<simd::Default>(col);
+    }
+    const bool every = simd::all(space->valid(q.data()));
+    EXPECT_EQ(space->all_valid(q.data()), every) << "batch " << b;
+    all += every;
+    some += !every;
+  }
+  EXPECT_GT(all, 0);
+  EXPECT_GT(some, 0);
+}
+
+TEST(RobotProblems, StartAtAJointLimit) {
+  // lp problem 11 starts with panda_joint4 exactly at its upper limit 0.0873, which rounds past it
+  // in float: the tree root must be clamped (with seed 12 and 8 lanes a dense point at the float
+  // root value failed the path check).
+  const std::string text = R"({"import": {"format": "mcvamp-line", "problems": ")" + kExamples +
+                           R"(benchmarks/lp.json", "index": 11}, "planner": {"seed": 12, "time_limit": 5}})";
+  const Problem p = load_problem_string(text, "import.json", kExamples);
+  ASSERT_EQ(p.start[3], p.model->dofs[3].upper);
+  expect_valid(p, plan(p));
 }
 
 TEST(RobotProblems, McvampMazeImports) {

@@ -2,7 +2,8 @@
 //
 // Constrained extend (two-stage): steer a range-limited step toward the sample, project that point
 // and lanes-1 Gaussian perturbations of it at once, keep the first converged, valid candidate
-// within twice the step; then build the edge: project points placed along it all at once, check
+// within twice the step; then build the edge: project points placed along it all at once (at most
+// half the resolution apart when one batch of lanes allows it, so bisection is rarely needed), check
 // neighbour spacing, and bisect gaps (interpolate, project, check, in batches) until every gap is
 // within the resolution. The edge's dense points are stored, so a path is dense on the manifold.
 // One-stage variant: the points along the edge to the unprojected steer point are projected.
@@ -108,6 +109,8 @@ class Planner {
   bool make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial = false);
   /// Validity bits of n <= lanes points (rows of pts).
   std::uint32_t check_valid(const float* pts, int n);
+  /// True when all n <= lanes points are valid (may stop at the first invalid one).
+  bool all_valid(const float* pts, int n);
   /// Projects n <= lanes points in place; returns converged bits.
   std::uint32_t project_points(float* pts, int n, bool first_lane);
   void load_batch(const float* pts, int n);

@@ -70,6 +70,7 @@ class RobotSpace final : public Space<V> {
   const ConstraintSet* constraints() const { return cs_.get(); }
 
   simd::Mask<V> valid(const V* q) override { return cm_->valid(q, cscr_); }
+  bool all_valid(const V* q) override { return cm_->all_valid(q, cscr_); }
 
   simd::Mask<V> project(V* q, bool first_lane) override {
     if (!cs_) return simd::mask_true<V>();

@@ -38,6 +38,8 @@ class Space : public PointChecker {
   virtual bool constrained() const = 0;
   /// Per lane: inside the bounds and valid (collision-free). q[j] = coordinate j across lanes.
   virtual simd::Mask<V> valid(const V* q) = 0;
+  /// True when every lane is valid; may stop at the first invalid lane.
+  virtual bool all_valid(const V* q) { return simd::all(valid(q)); }
   /// Projects every lane onto the manifold in place; returns the lanes that converged.
   /// first_lane: the caller only needs one converged lane, projection may stop once one has.
   virtual simd::Mask<V> project(V* q, bool first_lane) = 0;

@@ -183,6 +183,8 @@ Planner<V>::Planner(std::unique_ptr<Space<V>> space, PlannerSettings settings) :
   dof_ = space_->dof();
   batch_.resize(dof_);
   scratch_.resize(static_cast<std::size_t>(dof_) * W);
+  lo_.resize(dof_), hi_.resize(dof_);
+  for (int j = 0; j < dof_; ++j) lo_[j] = inward(space_->lower(j), false), hi_[j] = inward(space_->upper(j), true);
 }
 
 template <class V>
@@ -242,13 +244,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   auto full = [](int k) { return k >= 32 ? ~0u : ((1u << k) - 1u); };
   // a + t (b - a) in float can round one ulp past b: interpolated points are clamped to the
   // limits rounded inward (a projection that takes no step does not clamp them).
-  float lim[2 * 64];
-  const bool clamp = n <= 64;  // (more coordinates than that: unclamped)
-  for (int j = 0; clamp && j < n; ++j) lim[2 * j] = inward(space_->lower(j), false), lim[2 * j + 1] = inward(space_->upper(j), true);
-  auto lerp = [&](int j, float t) {
-    const float x = a[j] + t * (b[j] - a[j]);
-    return clamp ? std::clamp(x, lim[2 * j], lim[2 * j + 1]) : x;
-  };
+  auto lerp = [&](int j, float t) { return std::clamp(a[j] + t * (b[j] - a[j]), lo_[j], hi_[j]); };
   if (!space_->constrained()) {
     const int m = std::max(1, static_cast<int>(std::ceil(L / res - 1e-6)));
     if (m > s_.max_edge_points) return false;
@@ -488,11 +484,9 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   bool solved = false;
   const auto limit_ns = static_cast<std::int64_t>(s_.time_limit * 1e9);
   r.status = Status::IterationLimit;
-  std::vector<float> lo(n), hi(n);
-  for (int j = 0; j < n; ++j) lo[j] = inward(space_->lower(j), false), hi[j] = inward(space_->upper(j), true);
   // An endpoint at a joint limit can round past it in float: the tree roots are clamped (the path
   // still begins and ends at the exact double endpoints).
-  for (int j = 0; j < n; ++j) fs[j] = std::clamp(fs[j], lo[j], hi[j]), fg[j] = std::clamp(fg[j], lo[j], hi[j]);
+  for (int j = 0; j < n; ++j) fs[j] = std::clamp(fs[j], lo_[j], hi_[j]), fg[j] = std::clamp(fg[j], lo_[j], hi_[j]);
   trees_[0].clear(n);
   trees_[1].clear(n);
   trees_[0].add(fs.data(), -1, {}, inf);
@@ -519,7 +513,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     Tree& ta = trees_[a];
     Tree& tb = trees_[1 - a];
     for (int tries = 0; tries < 100; ++tries) {
-      for (int j = 0; j < n; ++j) x[j] = std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo[j], hi[j]);
+      for (int j = 0; j < n; ++j) x[j] = std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo_[j], hi_[j]);
       if (!s_.dynamic_domain) break;
       float d2 = 0;
       const int near = ta.nearest(x.data(), &d2);

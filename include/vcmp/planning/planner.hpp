@@ -124,6 +124,7 @@ class Planner {
   Rng rng_;
   Tree trees_[2];
   std::vector<V> batch_;
+  std::vector<float> lo_, hi_;  // joint limits rounded inward to float
   std::vector<float> scratch_, pts_, mids_, dense_, cand_;
   std::vector<int> order_, next_order_;
   bool truncated_ = false;

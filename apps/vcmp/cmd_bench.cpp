@@ -94,11 +94,15 @@ SuiteSpec suite_spec(const BenchOptions& o) {
     const std::string b = shared_dir() + "/benchmarks/mcvamp/";
     if (o.suite == "plane") return {"plane", "mcvamp-plane", b + "plane_problems_sample.json", ""};
     if (o.suite == "maze") return {"maze", "mcvamp-maze", b + "maze_pen_problems.json", b + "maze_scene.json"};
-    // Generated suites (`vcmp generate`), shipped in examples/benchmarks/; their bounds already say
-    // whether the orientation is held.
+    // Generated suites (`vcmp generate`), shipped in examples/benchmarks/; the files hold the
+    // orientation bounds as the published files do: lp/pp replace the rotation bounds with +-1000
+    // (position only, as the plane suite), lpo/ppo keep them.
     for (const char* g : {"lp", "lpo", "pp", "ppo"})
-      if (o.suite == g)
-        return {g, g[0] == 'l' ? "mcvamp-line" : "mcvamp-plane", example_directory() + "/benchmarks/" + g + ".json", "", true};
+      if (o.suite == g) {
+        const bool held = std::string(g).back() == 'o';
+        return {g, g[0] == 'l' ? "mcvamp-line" : "mcvamp-plane",
+                example_directory() + "/benchmarks/" + (g[0] == 'l' ? "lines" : "planes") + (held ? "_held" : "") + ".json", "", held};
+      }
     if (whole_body_suite(o.suite)) {
       if (!o.robot.empty() || !o.srdf.empty()) throw Error("--robot/--srdf: suite '" + o.suite + "' names its robot in its problem files");
       if (o.keep_orientation) throw Error("--keep-orientation is only used with plane and line problems");
@@ -418,7 +422,7 @@ int run(const BenchOptions& o) {
   meta["planners"] = planners;
   meta["timeout_s"] = o.timeout;
   meta["threads"] = o.threads;
-  meta["keep_orientation"] = o.keep_orientation;
+  meta["keep_orientation"] = o.keep_orientation || spec.keep_orientation;
   meta["base_seed"] = o.seed;
   if (std::any_of(planners.begin(), planners.end(), is_ompl)) {
     const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);

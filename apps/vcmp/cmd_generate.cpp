@@ -1,13 +1,24 @@
-// `vcmp generate`: makes the generated Panda line/plane benchmark suites (lp, lpo, pp, ppo) in the
-// McVAMP plane/line problem format, by the procedure the published problems follow: pick a line or
-// plane from a predefined set, sample valid start and goal configurations on it, add random cubes
-// ten at a time (none touching the start or goal), and keep each problem the planner solves.
+// `vcmp generate`: makes the generated Panda line/plane benchmark suites in the McVAMP plane/line
+// problem format, by the procedure the published plane problems show
+// (../shared/benchmarks/mcvamp/plane_problems_sample.json, docs/benchmarks.md "Generated suites"):
+// - the reference frame is one of a predefined set: three families (hand down over a horizontal plane;
+//   hand along -y on a vertical plane; hand along +y on a vertical plane), each on a 5 cm grid of
+//   origins; a line is its family's plane with the in-plane axis across the direction of travel held;
+// - each frame has one start and one goal, made once: the family's start (goal) seed projected onto
+//   the constraint with the orientation held (the file's bounds), so every problem on that frame
+//   shares them, as in the published file;
+// - a problem with N cubes has N cubes of its own (independent of the other problems), none touching
+//   the start or goal; it is kept if the planner solves it as its suite runs it (lp/pp position only,
+//   lpo/ppo with the orientation held).
+// Every file holds the orientation bounds (+-1e-4) as the published files do; `vcmp bench --suite
+// lp`/`pp` replace them with +-1000 at load time as the published benchmark does.
+#include <unistd.h>
+
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
-#include <numbers>
 #include <random>
 
 #include "command.hpp"
@@ -20,18 +31,70 @@ namespace {
 
 using json = nlohmann::json;
 
-struct Surface {
-  std::array<double, 4> wxyz;  // reference frame orientation; the hand's z axis is the frame's z axis
+double f32(double v) { return static_cast<double>(static_cast<float>(v)); }  // the published files hold float32 values
+
+// One family of reference frames, as in the published plane problems: the orientation, the grid of
+// origins (first + step * i, i < count per axis), the plane's free position axes, the line's free axis,
+// and the start/goal seeds (the mean of the sample's starts/goals of the family).
+struct Family {
+  std::array<double, 4> wxyz;
+  std::array<double, 3> first, step;
+  std::array<int, 3> count;
+  std::array<bool, 3> plane_free;
+  int line_axis;
+  std::array<double, 7> start_seed, goal_seed;
+};
+
+const std::vector<Family>& families() {
+  static const std::vector<Family> f{
+      // hand down (frame = world rotated by pi about x), horizontal planes z = 0.0399 .. 0.4399 at y = 0.6478;
+      // the hand travels along the frame's y (world -y, about 1.27 m in the sample)
+      {{0, 1, 0, 0},
+       {0.1486, 0.647752, 0.0399},
+       {0.05, 0, 0.05},
+       {9, 1, 9},
+       {true, true, false},
+       1,
+       {1.031, 0.690, 0.093, -1.246, -0.066, 1.933, 1.915},
+       {-1.154, 0.687, 0.147, -1.254, -0.102, 1.934, -0.218}},
+      // hand along world -y, vertical planes x = 0.15 .. 0.55 (frame y = world -z, frame z = world -y);
+      // the hand travels along the frame's y (world -z, about 0.8 m)
+      {{0, 0, -0.7071, 0.7071},
+       {0.15, -0.2, 0.2399},
+       {0.05, 0.05, 0},
+       {9, 9, 1},
+       {false, true, true},
+       1,
+       {1.139, -0.581, -0.395, -2.298, -1.570, 0.777, -2.130},
+       {1.097, 1.680, -0.434, -1.112, -0.328, 1.504, -1.280}},
+      // hand along world +y, vertical planes x = 0.35 .. 0.7 (frame x = world -z, frame z = world +y);
+      // the hand travels along the frame's z (world +y, about 0.7 m)
+      {{0.5, -0.5, 0.5, 0.5},
+       {0.35, 0.4, 0.35},
+       {0.05, 0, 0.05},
+       {8, 1, 8},
+       {true, false, true},
+       2,
+       {-0.959, 0.532, 0.316, -1.373, 1.148, 0.963, 1.957},
+       {-0.484, 1.172, 1.705, -1.786, 0.410, 2.903, 2.403}},
+  };
+  return f;
+}
+
+struct Frame {
+  int family;
   std::array<double, 3> origin;
 };
 
-// Planes are the reference frame's xy plane, lines its x axis (the hand's z axis along the frame's z).
-std::vector<Surface> surfaces() {
-  const double s = std::sqrt(0.5);
-  std::vector<Surface> out;
-  for (double z : {0.15, 0.3, 0.45}) out.push_back({{0, 1, 0, 0}, {0.45, 0.0, z}});   // horizontal, hand down, x free
-  for (double z : {0.2, 0.4}) out.push_back({{0, s, s, 0}, {0.45, 0.0, z}});          // horizontal, hand down, rotated: y free
-  for (double x : {0.5, 0.6}) out.push_back({{0.5, 0.5, 0.5, 0.5}, {x, 0.0, 0.45}});  // vertical, hand forward
+std::vector<Frame> frames() {
+  std::vector<Frame> out;
+  for (int k = 0; k < static_cast<int>(families().size()); ++k) {
+    const Family& f = families()[k];
+    for (int i = 0; i < f.count[0]; ++i)
+      for (int j = 0; j < f.count[1]; ++j)
+        for (int l = 0; l < f.count[2]; ++l)
+          out.push_back({k, {f32(f.first[0] + f.step[0] * i), f32(f.first[1] + f.step[1] * j), f32(f.first[2] + f.step[2] * l)}});
+  }
   return out;
 }
 
@@ -42,94 +105,115 @@ struct Options {
   double time_limit = 2.0;
 };
 
-std::vector<double> to_vec(const std::array<double, 4>& q, const std::array<double, 3>& p) {
-  return {q[0], q[1], q[2], q[3], p[0], p[1], p[2]};
-}
-
 int run(const Options& o) {
-  const bool line = o.suite == "lp" || o.suite == "lpo";
-  const bool orient = o.suite == "lpo" || o.suite == "ppo";
   if (o.suite != "lp" && o.suite != "lpo" && o.suite != "pp" && o.suite != "ppo")
     throw Error("--suite '" + o.suite + "' is unknown (lp, lpo, pp, ppo)");
+  const bool line = o.suite[0] == 'l', held = o.suite.back() == 'o';
   if (o.per_bin < 1) throw Error("--per-bin must be at least 1");
   auto model = std::make_shared<Model>(load_robot(o.robot));
-  const int frame = model->frame_index("panda_grasptarget");
-  (void)frame;
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0, 1);
-  const auto surf = surfaces();
-  std::vector<double> lo(6), hi(6);
-  for (int k = 0; k < 6; ++k) {
-    const bool free_pos = k == 0 || (k == 1 && !line);
-    const double w = k < 3 ? (free_pos ? 10.0 : 1e-4) : (orient ? 1e-4 : 1000.0);
-    lo[k] = -w;
-    hi[k] = w;
-  }
-  ProjectionSettings ps;
-  ps.tolerance = 1e-5;
-  ps.max_iterations = 100;
-  ps.max_distance = 0;
+  const auto all_frames = frames();
+  const double wide = f32(10.001), tight = f32(1e-4);
 
-  auto sample_on = [&](const ConstraintSet& cs, const CollisionModel& cm, std::vector<double>& q) {
-    for (int attempt = 0; attempt < 200; ++attempt) {
-      q.resize(model->dof_count());
-      for (int j = 0; j < model->dof_count(); ++j) q[j] = model->dofs[j].lower + u(rng) * (model->dofs[j].upper - model->dofs[j].lower);
-      if (!project_reference(cs, ps, q)) continue;
-      if (!cm.explain(q)) return true;
+  ProjectionSettings ps;
+  ps.tolerance = 1e-6;
+  ps.max_iterations = 200;
+  ps.max_distance = 0;
+  const CollisionModel free_space(model, std::make_shared<Environment>());
+  const auto inside_limits = [&](const std::vector<double>& q) {
+    for (int j = 0; j < model->dof_count(); ++j)
+      if (q[j] < model->dofs[j].lower || q[j] > model->dofs[j].upper) return false;
+    return true;
+  };
+
+  struct Base {
+    bool ok = false;
+    std::vector<double> lo, hi, start, goal;
+  };
+  std::map<int, Base> bases;  // per frame index: made once, shared by every problem on the frame
+  auto base_of = [&](int index) -> const Base& {
+    auto it = bases.find(index);
+    if (it != bases.end()) return it->second;
+    const Frame& fr = all_frames[index];
+    const Family& fam = families()[fr.family];
+    Base b;
+    b.lo.assign(6, -tight);
+    b.hi.assign(6, tight);
+    for (int k = 0; k < 3; ++k)
+      if (line ? k == fam.line_axis : fam.plane_free[k]) b.lo[k] = -wide, b.hi[k] = wide;
+    // As the importer reads it: the float32 quaternion, normalised.
+    std::array<double, 4> w{f32(fam.wxyz[0]), f32(fam.wxyz[1]), f32(fam.wxyz[2]), f32(fam.wxyz[3])};
+    const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]);
+    for (double& v : w) v /= norm;
+    ConstraintSet cs(model);
+    cs.add_task_space("tsr", "panda_grasptarget", Transformd::identity(),
+                      from_quaternion_xyz(w, {fr.origin[0], fr.origin[1], fr.origin[2]}),
+                      {b.lo[0], b.lo[1], b.lo[2], b.lo[3], b.lo[4], b.lo[5]}, {b.hi[0], b.hi[1], b.hi[2], b.hi[3], b.hi[4], b.hi[5]});
+    // The seed itself first; if its projection fails, leaves the limits or collides, the seed with up
+    // to +-0.2 rad of noise per joint (20 tries). A frame with no valid start or goal is not used.
+    auto endpoint = [&](const std::array<double, 7>& seed, std::vector<double>& q) {
+      for (int attempt = 0; attempt < 21; ++attempt) {
+        q.assign(seed.begin(), seed.end());
+        if (attempt > 0)
+          for (double& v : q) v += 0.4 * (u(rng) - 0.5);
+        if (project_reference(cs, ps, q) && inside_limits(q) && !free_space.explain(q)) return true;
+      }
+      return false;
+    };
+    b.ok = endpoint(fam.start_seed, b.start) && endpoint(fam.goal_seed, b.goal);
+    // Start and goal hands at least 0.25 m apart (the published plane sample: 0.61-1.32 m); near the
+    // edge of the reach a line's two projections can meet.
+    if (b.ok) {
+      KinematicsData<double> d(*model);
+      const int hand = model->frame_index("panda_grasptarget");
+      forward_kinematics(*model, b.start.data(), d);
+      const auto p0 = frame_pose(*model, d, hand).p;
+      forward_kinematics(*model, b.goal.data(), d);
+      const auto p1 = frame_pose(*model, d, hand).p;
+      b.ok = std::hypot(p0[0] - p1[0], p0[1] - p1[1], p0[2] - p1[2]) >= 0.25;
     }
-    return false;
+    return bases.emplace(index, std::move(b)).first->second;
   };
 
   constexpr int kBins = 11;
-  std::vector<int> have(kBins, 0);
   json problems = json::array();
-  int bases = 0;
-  while (std::any_of(have.begin(), have.end(), [&](int h) { return h < o.per_bin; }) && bases < 2000) {
-    ++bases;
-    const Surface& s = surf[rng() % surf.size()];
-    const Transformd wTr = from_quaternion_xyz(s.wxyz, {s.origin[0], s.origin[1], s.origin[2]});
-    auto cs = std::make_shared<ConstraintSet>(model);
-    cs->add_task_space("tsr", "panda_grasptarget", Transformd::identity(), wTr, {lo[0], lo[1], lo[2], lo[3], lo[4], lo[5]},
-                       {hi[0], hi[1], hi[2], hi[3], hi[4], hi[5]});
-    const CollisionModel free_space(model, std::make_shared<Environment>());
-    std::vector<double> start, goal;
-    if (!sample_on(*cs, free_space, start) || !sample_on(*cs, free_space, goal)) continue;
-    KinematicsData<double> d(*model);
-    forward_kinematics(*model, start.data(), d);
-    const auto ps0 = frame_pose(*model, d, model->frame_index("panda_grasptarget"));
-    forward_kinematics(*model, goal.data(), d);
-    const auto ps1 = frame_pose(*model, d, model->frame_index("panda_grasptarget"));
-    const double hand_distance = std::hypot(ps0.p[0] - ps1.p[0], ps0.p[1] - ps1.p[1], ps0.p[2] - ps1.p[2]);
-    if (hand_distance < 0.25) continue;
-
-    json cubes = json::array();
-    for (int bin = 0; bin < kBins; ++bin) {
-      // Ten more cubes, none touching the start or goal configuration.
-      for (int added = 0; bin > 0 && added < 10;) {
-        // Cube sizes and placement ranges as in the published plane problems.
-        const double h = 0.001 + 0.027 * u(rng);
-        const std::array<double, 3> c{-0.1 + 0.9 * u(rng), -0.8 + 1.6 * u(rng), -0.2 + 0.9 * u(rng)};
+  int tried = 0, unsolved = 0;
+  for (int bin = 0; bin < kBins; ++bin) {
+    for (int have = 0; have < o.per_bin;) {
+      if (++tried > 100 * kBins * o.per_bin) throw Error("too few solvable problems; is the robot a Panda?");
+      const int index = static_cast<int>(rng() % all_frames.size());
+      const Base& b = base_of(index);
+      if (!b.ok) continue;
+      const Frame& fr = all_frames[index];
+      const Family& fam = families()[fr.family];
+      // This problem's own cubes; a cube touching the start or goal is drawn again. Cube sizes and
+      // placement ranges as in the published plane problems.
+      json cubes = json::array();
+      while (static_cast<int>(cubes.size()) < 10 * bin) {
+        const double h = f32(0.001 + 0.027 * u(rng));
+        const std::array<double, 3> c{f32(-0.1 + 0.9 * u(rng)), f32(-0.8 + 1.6 * u(rng)), f32(-0.2 + 0.9 * u(rng))};
         auto env = std::make_shared<Environment>();
         env->add_cuboid("c", {c[0], c[1], c[2]}, {h, h, h});
         const CollisionModel cm(model, env);
-        if (cm.explain(start) || cm.explain(goal)) continue;
+        if (cm.explain(b.start) || cm.explain(b.goal)) continue;
         cubes.push_back({c[0], c[1], c[2], h, h, h});
-        ++added;
       }
-      if (have[bin] >= o.per_bin) continue;
       json rec{{"cuboid_obstacles", cubes},
-               {"eef_transforms", to_vec(s.wxyz, s.origin)},
+               {"eef_transforms",
+                {f32(fam.wxyz[0]), f32(fam.wxyz[1]), f32(fam.wxyz[2]), f32(fam.wxyz[3]), fr.origin[0], fr.origin[1], fr.origin[2]}},
                {"eef_transforms_ref_frame_w_world", {1, 0, 0, 0, 0, 0, 0}},
-               {"tsr_lower_bound", lo},
-               {"tsr_upper_bound", hi},
-               {"problem_start", start},
-               {"problem_end", goal},
+               {"tsr_lower_bound", b.lo},
+               {"tsr_upper_bound", b.hi},
+               {"problem_start", b.start},
+               {"problem_end", b.goal},
                {"problem_number", problems.size()}};
-      // Keep it if the planner solves it.
+      // Keep it if the planner solves it as the suite runs it: lp/pp position only (the rotation bounds
+      // replaced by +-1000, as `vcmp bench` does), lpo/ppo with the file's bounds.
       const std::string tmp = o.out + ".tmp";
       std::ofstream(tmp) << json::array({rec}).dump();
       json doc{{"robot", o.robot},
-               {"import", {{"format", line ? "mcvamp-line" : "mcvamp-plane"}, {"problems", tmp}, {"index", 0}, {"keep_orientation", true}}},
+               {"import", {{"format", line ? "mcvamp-line" : "mcvamp-plane"}, {"problems", tmp}, {"index", 0}, {"keep_orientation", held}}},
                {"planner", {{"time_limit", o.time_limit}, {"seed", o.seed + problems.size()}}}};
       bool solved = false;
       try {
@@ -139,20 +223,24 @@ int run(const Options& o) {
       } catch (const Error&) {
       }
       std::remove(tmp.c_str());
-      if (!solved) break;  // more cubes only make it harder: start a new base problem
+      if (!solved) {
+        ++unsolved;
+        continue;
+      }
       problems.push_back(rec);
-      ++have[bin];
+      ++have;
       if (isatty(STDERR_FILENO)) std::cerr << "\r" << o.suite << ": " << problems.size() << " problems" << std::flush;
     }
   }
-  std::cerr << o.suite << ": " << problems.size() << " problems from " << bases << " base problems\n";
+  int usable = 0;
+  for (const auto& [i, b] : bases) usable += b.ok;
+  std::cerr << o.suite << ": " << problems.size() << " problems; " << bases.size() << " frames drawn, " << usable
+            << " with a valid start and goal; " << unsolved << " drawn problems not solved in " << o.time_limit << " s (dropped)\n";
   std::ofstream out(o.out);
   if (!out) throw Error("cannot write '" + o.out + "'");
   out << "[\n";
   for (std::size_t i = 0; i < problems.size(); ++i) out << problems[i].dump() << (i + 1 < problems.size() ? ",\n" : "\n");
   out << "]\n";
-  for (int b = 0; b < kBins; ++b)
-    if (have[b] < o.per_bin) std::cerr << "vcmp: warning: bin " << 10 * b << " has " << have[b] << " problems\n";
   return 0;
 }
 
@@ -160,7 +248,7 @@ const Register generate{
     {"generate", "Generate a Panda line/plane benchmark suite (lp, lpo, pp, ppo) in the McVAMP format",
      [](CLI::App& app) -> std::function<int()> {
        auto o = std::make_shared<Options>();
-       app.add_option("--suite", o->suite, "lp, lpo (line), pp, ppo (plane); o = orientation held")->required();
+       app.add_option("--suite", o->suite, "lp, lpo (line), pp, ppo (plane); o = kept if solved with the orientation held")->required();
        app.add_option("-o,--out", o->out, "Output file")->required();
        app.add_option("--per-bin", o->per_bin, "Problems per cube count (0, 10, ..., 100)")->capture_default_str();
        app.add_option("--seed", o->seed, "Random seed")->capture_default_str();

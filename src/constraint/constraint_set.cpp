@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <set>
 
@@ -86,7 +87,38 @@ std::vector<int> ConstraintSet::bodies_for(std::initializer_list<int> frames) co
   return {need.begin(), need.end()};  // parents have smaller indices (topological order)
 }
 
-void ConstraintSet::push(Constraint c) { items_.push_back(std::move(c)); }
+void ConstraintSet::push(Constraint c) {
+  std::vector<int> cols;
+  const Model* m = model_.get();
+  if (!m || c.type == ConstraintType::ComPolygon || c.type == ConstraintType::User) {
+    for (int j = 0; j < dof_; ++j) cols.push_back(j);
+  } else {
+    auto chain = [&](int frame) -> std::vector<int> {
+      if (frame < 0 || m->frames[frame].body < 0) return {};
+      std::vector<int> ch = m->bodies[m->frames[frame].body].chain;
+      std::sort(ch.begin(), ch.end());  // parents have smaller indices: still root first
+      return ch;
+    };
+    const std::vector<int> a = chain(c.frame);
+    const std::vector<int> b = chain(c.type == ConstraintType::Pose ? c.base_frame : c.frame_b);
+    std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(c.chain_a));
+    std::set_difference(b.begin(), b.end(), a.begin(), a.end(), std::back_inserter(c.chain_b));
+    std::set<int> dofs;
+    for (const auto* ch : {&c.chain_a, &c.chain_b})
+      for (int body : *ch)
+        if (m->bodies[body].dof >= 0) dofs.insert(m->bodies[body].dof);
+    cols.assign(dofs.begin(), dofs.end());
+  }
+  c.cols = cols;
+  c.other_cols.clear();
+  for (int j = 0, k = 0; j < dof_; ++j) {
+    if (k < static_cast<int>(cols.size()) && cols[k] == j)
+      ++k;
+    else
+      c.other_cols.push_back(j);
+  }
+  items_.push_back(std::move(c));
+}
 
 namespace {
 int frame_of(const Model& m, const std::string& where, const std::string& field, const std::string& frame) {

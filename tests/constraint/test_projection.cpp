@@ -293,3 +293,102 @@ TEST(Projection, StepMatchesDenseSolve) {
 
 }  // namespace
 }  // namespace vcmp
+
+namespace vcmp {
+namespace {
+
+// Constraint::cols against central finite differences of the double residual (independent of the
+// Jacobian code, which now writes only these columns): every other column's derivative is zero.
+TEST(Projection, ConstraintColumnsMatchFiniteDifferences) {
+  for (int which = 0; which < 4; ++which) {
+    const auto& p = problem(which);
+    const ConstraintSet& set = *p.set;
+    const int nd = set.dof();
+    for (const auto& q0 : problems::seeds(p, 3, 0.3, 11 + which)) {
+      std::vector<double> v, ep, em, qp, qm;
+      for (int col = 0; col < nd; ++col) {
+        qp = q0, qm = q0;
+        qp[col] += 1e-6, qm[col] -= 1e-6;
+        evaluate_reference(set, qp, v, ep);
+        const std::vector<double> vp = v;
+        evaluate_reference(set, qm, v, em);
+        int row = 0;
+        for (const Constraint& c : set.constraints()) {
+          const bool listed = std::find(c.cols.begin(), c.cols.end(), col) != c.cols.end();
+          for (int r = 0; r < c.rows; ++r)
+            if (!listed) EXPECT_LT(std::abs(vp[row + r] - v[row + r]) / 2e-6, 1e-6) << p.name << " " << c.name << " column " << col;
+          row += c.rows;
+        }
+      }
+      for (const Constraint& c : set.constraints()) {  // cols and other_cols partition the dofs
+        std::vector<int> all(c.cols);
+        all.insert(all.end(), c.other_cols.begin(), c.other_cols.end());
+        std::sort(all.begin(), all.end());
+        ASSERT_EQ(static_cast<int>(all.size()), nd) << c.name;
+        for (int j = 0; j < nd; ++j) EXPECT_EQ(all[j], j) << c.name;
+      }
+    }
+  }
+}
+
+// The residual-only evaluation (J = nullptr) gives the same residual as the full one, and a
+// Jacobian written over a dirty buffer (clean = false) equals one written over zeros.
+template <class V>
+void residual_only_and_dirty_buffer() {
+  for (int which = 0; which < 4; ++which) {
+    const auto& p = problem(which);
+    const ConstraintSet& set = *p.set;
+    const int n = set.dof();
+    EvalScratch<V> s(set);
+    const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 21 + which);
+    const auto q = testing::pack<V>(seeds, 0);
+    forward_kinematics(*set.model(), q.data(), *s.kin);
+    for (const Constraint& c : set.constraints()) {
+      std::vector<V> e1(c.rows), e2(c.rows), J1(c.rows * n, V(0)), J2(c.rows * n, V(simd::Scalar<V>(7)));
+      evaluate(set, c, q.data(), s, e1.data(), J1.data());
+      evaluate<V>(set, c, q.data(), s, e2.data(), nullptr);
+      evaluate(set, c, q.data(), s, e2.data(), J2.data());
+      for (int r = 0; r < c.rows; ++r)
+        for (int l = 0; l < simd::width<V>; ++l) EXPECT_EQ(simd::lane(e1[r], l), simd::lane(e2[r], l)) << p.name << " " << c.name;
+      for (std::size_t i = 0; i < J1.size(); ++i)
+        for (int l = 0; l < simd::width<V>; ++l) EXPECT_EQ(simd::lane(J1[i], l), simd::lane(J2[i], l)) << p.name << " " << c.name;
+    }
+  }
+}
+TEST(Projection, ResidualOnlyAndDirtyBuffer) {
+  residual_only_and_dirty_buffer<double>();
+  residual_only_and_dirty_buffer<simd::Default>();
+}
+
+// The stacked step's sparse Cholesky (structural non-zeros of the factor only) gives exactly the
+// dense factorization's step, in float lanes, on the Digit stack; and the structure is sparse there.
+TEST(Projection, SparseStackedStepEqualsDenseStep) {
+  using V = simd::Default;
+  const auto& p = problem(3);
+  const ConstraintSet& set = *p.set;
+  const int n = set.dof();
+  ProjectionScratch<V> sparse(set), dense(set);
+  ASSERT_FALSE(sparse.order.empty());
+  dense.order.clear();  // falls back to the dense block loop and solve_spd
+  const int k = set.rows();
+  EXPECT_LT(static_cast<int>(sparse.chol.size()), k * (k + 1) * (k + 2) / 6);
+  ProjectionSettings st;
+  st.damping = 1e-3;
+  for (int trial = 0; trial < 4; ++trial) {
+    const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 90 + trial);
+    const auto q = testing::pack<V>(seeds, 0);
+    forward_kinematics(*set.model(), q.data(), *sparse.eval.kin);
+    int row = 0;
+    for (const Constraint& c : set.constraints()) {
+      evaluate(set, c, q.data(), sparse.eval, sparse.e.data() + row, sparse.J.data() + static_cast<std::size_t>(row) * n);
+      row += c.rows;
+    }
+    detail::projection_step(set, st, 0, set.size(), n, sparse.e.data(), sparse.J.data(), sparse);
+    detail::projection_step(set, st, 0, set.size(), n, sparse.e.data(), sparse.J.data(), dense);
+    for (int c = 0; c < n; ++c)
+      for (int l = 0; l < simd::width<V>; ++l) EXPECT_EQ(simd::lane(sparse.dq[c], l), simd::lane(dense.dq[c], l)) << "column " << c;
+  }
+}
+
+}  // namespace
+}  // namespace vcmp

@@ -69,6 +69,13 @@ struct Constraint {
   Vec3d point{0, 0, 0}, point_b{0, 0, 0};
   std::shared_ptr<const UserFunctions> user;
   std::vector<int> bodies;  // bodies whose pose the constraint needs, topological order
+  // Sparsity, set by ConstraintSet: `cols` are the columns (dofs) the Jacobian can have non-zero,
+  // sorted: the joints of the frame's chain or, for a relative pose or a distance, of the bodies on
+  // exactly one of the two chains (the shared prefix moves both frames rigidly and cancels); every
+  // dof for CoM and user constraints. `other_cols` are the rest (always zero). Pose and distance:
+  // chain_a / chain_b are the moving bodies of `frame`'s / the other frame's chain that are not on
+  // both chains (root first).
+  std::vector<int> cols, other_cols, chain_a, chain_b;
 };
 
 class ConstraintSet {

@@ -15,7 +15,7 @@ namespace vcmp {
 template <class V>
 struct EvalScratch {
   std::optional<KinematicsData<V>> kin;
-  std::vector<V> ja, jb, value;
+  std::vector<V> ja, jb, value, juser;
   explicit EvalScratch(const ConstraintSet& set) {
     const int nd = set.dof();
     if (set.model()) kin.emplace(*set.model());
@@ -27,17 +27,54 @@ struct EvalScratch {
 
 namespace detail {
 
+/// e = f - clamp(f, lower, upper); with J, rows strictly inside their bounds get a zero Jacobian
+/// (only c.cols are touched: the other columns are zero).
 template <class V>
 void apply_bounds(const Constraint& c, int nd, const V* f, V* e, V* J) {
   for (int r = 0; r < c.rows; ++r) {
     const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
     e[r] = f[r] - simd::clamp(f[r], lo, hi);
-    if (c.lower[r] < c.upper[r]) {
+    if (J && c.lower[r] < c.upper[r]) {
       const auto inside = so3::mask_and<V>(f[r] >= lo, f[r] <= hi);
       V* row = J + r * nd;
-      for (int j = 0; j < nd; ++j) row[j] = simd::select(inside, V(0), row[j]);
+      for (int j : c.cols) row[j] = simd::select(inside, V(0), row[j]);
     }
   }
+}
+
+/// Adds the geometric Jacobian columns (6 x nd, row-major) of the joints of `chain` for a point
+/// (world coordinates) to J; J's columns of these joints must be zeroed first.
+template <class V>
+void chain_point_jacobian(const Model& m, const KinematicsData<V>& d, const std::vector<int>& chain, const Vec3<V>& point, V* J) {
+  const int nd = m.dof_count();
+  for (int b : chain) {
+    const Body& bb = m.bodies[b];
+    const int col = bb.dof;
+    if (col < 0) continue;
+    const Transform<V>& t = d.body_pose[b];
+    const Vec3<V> axis = column(t, 2);
+    const V k = lift<V>(bb.multiplier);
+    if (bb.type == JointType::Revolute) {
+      const Vec3<V> v = cross(axis, point - translation(t));
+      J[col] = simd::fma(k, v.x, J[col]);
+      J[nd + col] = simd::fma(k, v.y, J[nd + col]);
+      J[2 * nd + col] = simd::fma(k, v.z, J[2 * nd + col]);
+      J[3 * nd + col] = simd::fma(k, axis.x, J[3 * nd + col]);
+      J[4 * nd + col] = simd::fma(k, axis.y, J[4 * nd + col]);
+      J[5 * nd + col] = simd::fma(k, axis.z, J[5 * nd + col]);
+    } else if (bb.type == JointType::Prismatic) {
+      J[col] = simd::fma(k, axis.x, J[col]);
+      J[nd + col] = simd::fma(k, axis.y, J[nd + col]);
+      J[2 * nd + col] = simd::fma(k, axis.z, J[2 * nd + col]);
+    }
+  }
+}
+
+/// Zeroes the columns `cols` of `rows` rows of a row-major matrix with nd columns.
+template <class V>
+void zero_columns(V* J, int rows, int nd, const std::vector<int>& cols) {
+  for (int r = 0; r < rows; ++r)
+    for (int col : cols) J[r * nd + col] = V(0);
 }
 
 template <class V>
@@ -46,7 +83,6 @@ void pose_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V*
   const int nd = m.dof_count();
   const KinematicsData<V>& kin = *s.kin;
   const Transform<V> H = compose(frame_pose(m, kin, c.frame), lift<V>(c.offset));
-  point_jacobian(m, kin, m.frames[c.frame].body, translation(H), s.jb.data());
   const Transform<V> T = lift<V>(c.target);
   Transform<V> rel = H;  // pose of H in the base frame
   Vec3<V> d{V(0), V(0), V(0)};
@@ -54,7 +90,10 @@ void pose_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V*
   std::array<V, 9> M;  // R_T^T R_G^T: world vectors -> error frame
   if (relative) {
     const Transform<V> G = frame_pose(m, kin, c.base_frame);
-    point_jacobian(m, kin, m.frames[c.base_frame].body, translation(G), s.ja.data());
+    if (J) {
+      zero_columns(s.ja.data(), 6, nd, c.cols);
+      chain_point_jacobian(m, kin, c.chain_b, translation(G), s.ja.data());
+    }
     rel = compose(inverse(G), H);
     d = translation(H) - translation(G);
     const Transform<V> Mt = compose(G, T);
@@ -73,13 +112,16 @@ void pose_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V*
   f[3] = phi.x;
   f[4] = phi.y;
   f[5] = phi.z;
+  if (!J) return;
+  zero_columns(s.jb.data(), 6, nd, c.cols);
+  chain_point_jacobian(m, kin, c.chain_a, translation(H), s.jb.data());
   const std::array<V, 9> L = so3::left_jacobian_inverse(phi, theta);
   std::array<V, 9> N;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) N[3 * i + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
   const V* jb = s.jb.data();
   const V* ja = s.ja.data();
-  for (int col = 0; col < nd; ++col) {
+  for (int col : c.cols) {
     V lx = jb[col], ly = jb[nd + col], lz = jb[2 * nd + col];
     V ax = jb[3 * nd + col], ay = jb[4 * nd + col], az = jb[5 * nd + col];
     if (relative) {
@@ -105,7 +147,6 @@ void com_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* 
   using S = simd::Scalar<V>;
   const int nd = m.dof_count();
   const Vec3<V> cm = centre_of_mass(m, *s.kin);
-  com_jacobian(m, *s.kin, s.ja.data());
   const int n = static_cast<int>(c.polygon.size());
   V best = V(S(1e30)), px = V(0), py = V(0), ux = V(0), uy = V(0), interior = V(0);
   auto outside = simd::mask_false<V>();
@@ -130,6 +171,8 @@ void com_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* 
   }
   f[0] = simd::select(outside, cm.x - px, V(0));
   f[1] = simd::select(outside, cm.y - py, V(0));
+  if (!J) return;
+  com_jacobian(m, *s.kin, s.ja.data());
   // d(c - p)/dc = I - u u^T on an edge's interior, I at a vertex, 0 inside.
   const V on = simd::select(outside, V(S(1)), V(0));
   const V a00 = on * (V(S(1)) - interior * ux * ux), a01 = -on * interior * ux * uy, a11 = on * (V(S(1)) - interior * uy * uy);
@@ -146,16 +189,19 @@ void distance_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f
   const int nd = m.dof_count();
   const Vec3<V> pa = apply(frame_pose(m, *s.kin, c.frame), lift<V>(c.point));
   const Vec3<V> pb = apply(frame_pose(m, *s.kin, c.frame_b), lift<V>(c.point_b));
-  point_jacobian(m, *s.kin, m.frames[c.frame].body, pa, s.ja.data());
-  point_jacobian(m, *s.kin, m.frames[c.frame_b].body, pb, s.jb.data());
   const Vec3<V> d = pa - pb;
   const V len = simd::sqrt(squared_norm(d));
+  f[0] = len;
+  if (!J) return;
+  zero_columns(s.ja.data(), 6, nd, c.cols);
+  zero_columns(s.jb.data(), 6, nd, c.cols);
+  chain_point_jacobian(m, *s.kin, c.chain_a, pa, s.ja.data());
+  chain_point_jacobian(m, *s.kin, c.chain_b, pb, s.jb.data());
   const V inv = V(S(1)) / simd::max(len, V(S(1e-12)));
   const V ux = d.x * inv, uy = d.y * inv, uz = d.z * inv;
-  f[0] = len;
   const V* ja = s.ja.data();
   const V* jb = s.jb.data();
-  for (int col = 0; col < nd; ++col)
+  for (int col : c.cols)
     J[col] = simd::fma(ux, ja[col] - jb[col], simd::fma(uy, ja[nd + col] - jb[nd + col], uz * (ja[2 * nd + col] - jb[2 * nd + col])));
 }
 
@@ -163,11 +209,15 @@ void distance_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f
 
 /// Hinged residual e (c.rows) and Jacobian J (c.rows x dof, row-major) of constraint c at q.
 /// Needs the poses of c.bodies (forward_kinematics_bodies) for robot constraints.
+/// J = nullptr: the residual only (no Jacobian work). `clean`: J's entries outside c.cols are
+/// already zero (left as they are); otherwise every entry of J is written.
 template <class V>
-void evaluate(const ConstraintSet& set, const Constraint& c, const V* q, EvalScratch<V>& s, V* e, V* J) {
+void evaluate(const ConstraintSet& set, const Constraint& c, const V* q, EvalScratch<V>& s, V* e, V* J, bool clean = false) {
   const int nd = set.dof();
-  if (c.type == ConstraintType::User)  // the built-in kinds write every entry
+  if (J && c.type == ConstraintType::User)
     for (int i = 0; i < c.rows * nd; ++i) J[i] = V(0);
+  else if (J && !clean)
+    detail::zero_columns(J, c.rows, nd, c.other_cols);
   V* f = s.value.data();
   switch (c.type) {
     case ConstraintType::Pose:
@@ -180,7 +230,13 @@ void evaluate(const ConstraintSet& set, const Constraint& c, const V* q, EvalScr
       detail::distance_value(*set.model(), c, s, f, J);
       break;
     case ConstraintType::User:
-      c.user->get<V>()(q, f, J);
+      if (J) {
+        c.user->get<V>()(q, f, J);
+      } else {  // the functor always fills a Jacobian
+        s.juser.resize(static_cast<std::size_t>(c.rows) * nd);
+        for (auto& x : s.juser) x = V(0);
+        c.user->get<V>()(q, f, s.juser.data());
+      }
       break;
   }
   detail::apply_bounds(c, nd, f, e, J);

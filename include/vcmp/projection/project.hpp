@@ -54,6 +54,16 @@ class ProjectionScratch {
   // minus a shared prefix for relative poses and distances, which cancels), and for each pair (a, b)
   // of constraints the columns both use (pair_cols[a * size + b]); InnerLM steps sum over these only.
   std::vector<std::vector<int>> cols, pair_cols;
+  // Stacked InnerLM step on several constraints: the Cholesky factor of J J^T is computed on its
+  // structural non-zeros only (fill-in included; on Digit the hands share no column with the feet,
+  // so their rows skip those). `chol` holds, per column j, the count and indices k < j of row j's
+  // non-zeros, then the count of rows i > j with L(i, j) != 0 and for each the row, the count and the
+  // k < j where both rows are non-zero; `fwd` / `back` the non-zeros of each row / column for the
+  // two triangular solves. Rows stay in the set's order (`order`, `order_start`, `order_row` map
+  // positions to constraints and rows of J), so every non-trivial operation is the dense
+  // factorization's, in the same order: the same result. Empty when the set has one constraint.
+  std::vector<int> order, order_start, order_row, chol, fwd, back;
+  bool J_clean = false;  // s.J holds the stacked layout, zero outside each constraint's columns
   // Statistics of the last project() call.
   int iterations = 0;                 // cycles run
   std::uint32_t diverged = 0;         // lanes stopped by the distance guard (bit i = lane i)

@@ -20,31 +20,127 @@ S inward(double limit, bool upper) {
   return v;
 }
 
-/// Columns (dofs) constraint c's Jacobian can have non-zero: the dofs of the bodies on its frame's
-/// chain, or, for a relative pose or a distance, on either chain but not both (the shared prefix
-/// moves both frames rigidly and cancels). All dofs for CoM and user constraints. Sorted.
+/// Columns (dofs) constraint c's Jacobian can have non-zero (Constraint::cols): the dofs of the
+/// bodies on its frame's chain, or, for a relative pose or a distance, on either chain but not both
+/// (the shared prefix moves both frames rigidly and cancels). All dofs for CoM and user constraints.
 inline std::vector<int> constraint_columns(const ConstraintSet& set, const Constraint& c) {
-  const Model* m = set.model();
-  std::vector<int> all(set.dof());
-  for (int j = 0; j < set.dof(); ++j) all[j] = j;
-  if (!m || c.type == ConstraintType::ComPolygon || c.type == ConstraintType::User) return all;
-  auto chain = [&](int frame) -> std::vector<int> {
-    if (frame < 0) return {};
-    const int body = m->frames[frame].body;
-    if (body < 0) return {};
-    std::vector<int> ch = m->bodies[body].chain;
-    std::sort(ch.begin(), ch.end());
-    return ch;
-  };
-  const std::vector<int> a = chain(c.frame);
-  const int other = c.type == ConstraintType::Pose ? c.base_frame : c.type == ConstraintType::Distance ? c.frame_b : -1;
-  const std::vector<int> b = chain(other);
-  std::vector<int> bodies;
-  std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(bodies));
-  std::set<int> dofs;
-  for (int body : bodies)
-    if (m->bodies[body].dof >= 0) dofs.insert(m->bodies[body].dof);
-  return {dofs.begin(), dofs.end()};
+  (void)set;
+  return c.cols;
+}
+
+}  // namespace detail
+
+namespace detail {
+
+/// The row order and the symbolic Cholesky factor of the stacked J J^T (ProjectionScratch::chol).
+template <class V>
+void sparse_cholesky_program(const ConstraintSet& set, ProjectionScratch<V>& s) {
+  const std::size_t m = set.size();
+  s.order.resize(m);
+  for (std::size_t a = 0; a < m; ++a) s.order[a] = static_cast<int>(a);
+  std::vector<int> first_row(m, 0);
+  for (std::size_t a = 1; a < m; ++a) first_row[a] = first_row[a - 1] + set[a - 1].rows;
+  std::vector<int> owner;  // position -> constraint
+  s.order_start.clear();
+  s.order_row.clear();
+  for (int a : s.order) {
+    s.order_start.push_back(static_cast<int>(s.order_row.size()));
+    for (int i = 0; i < set[a].rows; ++i) {
+      s.order_row.push_back(first_row[a] + i);
+      owner.push_back(a);
+    }
+  }
+  const int k = static_cast<int>(s.order_row.size());
+  // Structure of A (blocks of constraint pairs sharing a column), then the fill of L.
+  std::vector<char> nz(static_cast<std::size_t>(k) * k, 0);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < i; ++j) nz[i * k + j] = !s.pair_cols[owner[i] * m + owner[j]].empty();
+  for (int j = 0; j < k; ++j)
+    for (int i = j + 1; i < k; ++i)
+      if (!nz[i * k + j])
+        for (int c = 0; c < j; ++c)
+          if (nz[i * k + c] && nz[j * k + c]) {
+            nz[i * k + j] = 1;
+            break;
+          }
+  s.chol.clear();
+  s.fwd.clear();
+  s.back.clear();
+  for (int j = 0; j < k; ++j) {
+    std::vector<int> diag;
+    for (int c = 0; c < j; ++c)
+      if (nz[j * k + c]) diag.push_back(c);
+    s.chol.push_back(static_cast<int>(diag.size()));
+    s.chol.insert(s.chol.end(), diag.begin(), diag.end());
+    std::vector<int> rows;
+    for (int i = j + 1; i < k; ++i)
+      if (nz[i * k + j]) rows.push_back(i);
+    s.chol.push_back(static_cast<int>(rows.size()));
+    for (int i : rows) {
+      std::vector<int> both;
+      for (int c : diag)
+        if (nz[i * k + c]) both.push_back(c);
+      s.chol.push_back(i);
+      s.chol.push_back(static_cast<int>(both.size()));
+      s.chol.insert(s.chol.end(), both.begin(), both.end());
+    }
+  }
+  for (int i = 0; i < k; ++i) {  // L y = b: row i's non-zeros
+    std::vector<int> f;
+    for (int c = 0; c < i; ++c)
+      if (nz[i * k + c]) f.push_back(c);
+    s.fwd.push_back(static_cast<int>(f.size()));
+    s.fwd.insert(s.fwd.end(), f.begin(), f.end());
+  }
+  for (int i = k - 1; i >= 0; --i) {  // L^T x = y: column i's non-zeros, last row first
+    std::vector<int> b;
+    for (int r = i + 1; r < k; ++r)
+      if (nz[r * k + i]) b.push_back(r);
+    s.back.push_back(static_cast<int>(b.size()));
+    s.back.insert(s.back.end(), b.begin(), b.end());
+  }
+}
+
+/// Solves A x = b (A row-major k x k, lower triangle, structure of `s.chol`) in place.
+template <class V>
+void sparse_cholesky_solve(V* A, V* b, int k, const ProjectionScratch<V>& s) {
+  using S = simd::Scalar<V>;
+  const V tiny = V(S(1e-20));
+  const int* p = s.chol.data();
+  for (int j = 0; j < k; ++j) {
+    V* Aj = A + j * k;
+    V d = Aj[j];
+    const int nd = *p++;
+    for (int t = 0; t < nd; ++t) d = simd::fnma(Aj[p[t]], Aj[p[t]], d);
+    p += nd;
+    const V inv = V(S(1)) / simd::sqrt(simd::max(d, tiny));
+    Aj[j] = inv;  // 1 / L_jj
+    const int nr = *p++;
+    for (int r = 0; r < nr; ++r) {
+      V* Ai = A + *p++ * k;
+      const int nb = *p++;
+      V acc = Ai[j];
+      for (int t = 0; t < nb; ++t) acc = simd::fnma(Ai[p[t]], Aj[p[t]], acc);
+      p += nb;
+      Ai[j] = acc * inv;
+    }
+  }
+  const int* f = s.fwd.data();
+  for (int i = 0; i < k; ++i) {
+    const int n = *f++;
+    V acc = b[i];
+    for (int t = 0; t < n; ++t) acc = simd::fnma(A[i * k + f[t]], b[f[t]], acc);
+    f += n;
+    b[i] = acc * A[i * k + i];
+  }
+  const int* l = s.back.data();  // rows from the last one
+  for (int i = k - 1; i >= 0; --i) {
+    const int n = *l++;
+    V acc = b[i];
+    for (int t = 0; t < n; ++t) acc = simd::fnma(A[l[t] * k + i], b[l[t]], acc);
+    l += n;
+    b[i] = acc * A[i * k + i];
+  }
 }
 
 }  // namespace detail
@@ -70,6 +166,7 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   for (std::size_t a = 0; a < m; ++a)
     for (std::size_t b = 0; b < m; ++b)
       std::set_intersection(cols[a].begin(), cols[a].end(), cols[b].begin(), cols[b].end(), std::back_inserter(pair_cols[a * m + b]));
+  if (m > 1) detail::sparse_cholesky_program(set, *this);
   for (int c = 0; c < nd; ++c) {
     lower.push_back(detail::inward<simd::Scalar<V>>(set.lower_limits()[c], false));
     upper.push_back(detail::inward<simd::Scalar<V>>(set.upper_limits()[c], true));
@@ -92,8 +189,48 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
   for (std::size_t a = first; a < last; ++a) k += set[a].rows;
   switch (st.method) {
     case ProjectionMethod::InnerLM: {
-      // J J^T block by block, each over the columns both constraints use.
       const std::size_t m = set.size();
+      if (first == 0 && last == m && m > 1 && !s.order.empty()) {
+        // Stacked: J J^T (lower triangle, blocks without common columns written as zeros), the
+        // Cholesky factor on its structural non-zeros only, J^T x.
+        const int* row = s.order_row.data();
+        for (std::size_t pa = 0; pa < m; ++pa) {
+          const int a = s.order[pa], ra = s.order_start[pa];
+          for (std::size_t pc = 0; pc <= pa; ++pc) {
+            const int c = s.order[pc], rc = s.order_start[pc];
+            const std::vector<int>& cols = s.pair_cols[a * m + c];
+            for (int i = 0; i < set[a].rows; ++i) {
+              const V* Ji = J + row[ra + i] * n;
+              const int jn = c == a ? i + 1 : set[c].rows;
+              for (int j = 0; j < jn; ++j) {
+                const V* Jj = J + row[rc + j] * n;
+                V acc = V(0);
+                if (static_cast<int>(cols.size()) == n)
+                  for (int col = 0; col < n; ++col) acc = simd::fma(Ji[col], Jj[col], acc);
+                else
+                  for (int col : cols) acc = simd::fma(Ji[col], Jj[col], acc);
+                A[(ra + i) * k + rc + j] = acc;
+              }
+            }
+          }
+        }
+        for (int i = 0; i < k; ++i) {
+          A[i * k + i] = A[i * k + i] + lambda;
+          b[i] = e[row[i]];
+        }
+        sparse_cholesky_solve(A, b, k, s);
+        for (int c = 0; c < n; ++c) dq[c] = V(0);
+        for (std::size_t pa = 0; pa < m; ++pa) {
+          const int a = s.order[pa], ra = s.order_start[pa];
+          for (int col : s.cols[a]) {
+            V acc = dq[col];
+            for (int i = 0; i < set[a].rows; ++i) acc = simd::fma(J[row[ra + i] * n + col], b[ra + i], acc);
+            dq[col] = acc;
+          }
+        }
+        break;
+      }
+      // J J^T block by block, each over the columns both constraints use.
       int ra = 0;
       for (std::size_t a = first; a < last; ra += set[a].rows, ++a) {
         int rc = 0;
@@ -213,14 +350,16 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
     worst = V(0);
     if (st.combination == ProjectionCombination::Cyclic || set.size() == 1) {
       M stepped = simd::mask_false<V>();
+      s.J_clean = false;  // constraints share the rows of s.J
       for (std::size_t ci = 0; ci < set.size(); ++ci) {
         const Constraint& c = set[ci];
         if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, c.bodies);
-        evaluate(set, c, q, s.eval, s.e.data(), s.J.data());
+        evaluate<V>(set, c, q, s.eval, s.e.data(), nullptr);  // the residual first: no Jacobian if it holds
         const V r2 = detail::squared_sum(s.e.data(), c.rows);
         worst = simd::max(worst, r2);
         const M need = so3::mask_and<V>(active, r2 > tol2);
         if (!simd::any(need)) continue;
+        evaluate(set, c, q, s.eval, s.e.data(), s.J.data());
         detail::projection_step(set, st, ci, ci + 1, n, s.e.data(), s.J.data(), s);
         detail::apply_step(set, st, need, q, s);
         stepped = so3::mask_or<V>(stepped, need);
@@ -229,10 +368,12 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       active = so3::mask_and<V>(active, stepped);
     } else {
       if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, s.union_bodies);
+      // Residuals first; the Jacobians only if a lane still needs a step (in FirstLane mode, not
+      // once a lane has converged).
       int row = 0;
       M ok = simd::mask_true<V>();
       for (const Constraint& c : set.constraints()) {
-        evaluate(set, c, q, s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n);
+        evaluate<V>(set, c, q, s.eval, s.e.data() + row, nullptr);
         const V r2 = detail::squared_sum(s.e.data() + row, c.rows);
         worst = simd::max(worst, r2);
         ok = so3::mask_and<V>(ok, r2 <= tol2);
@@ -240,7 +381,14 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       }
       converged = so3::mask_or<V>(converged, so3::mask_and<V>(active, ok));
       active = so3::mask_and<V>(active, so3::mask_not<V>(ok));
+      if (mode == ProjectMode::FirstLane && simd::any(converged)) break;
       if (simd::any(active)) {
+        row = 0;
+        for (const Constraint& c : set.constraints()) {
+          evaluate(set, c, q, s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n, s.J_clean);
+          row += c.rows;
+        }
+        s.J_clean = true;  // each constraint keeps its rows: the zero columns stay zero
         detail::projection_step(set, st, 0, set.size(), n, s.e.data(), s.J.data(), s);
         detail::apply_step(set, st, active, q, s);
       }

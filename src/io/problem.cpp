@@ -160,6 +160,7 @@ std::vector<Settable> settables(Problem& p) {
           {"partial_extend", Settable::Bool, &s.partial_extend},
           {"partial_min_points", Settable::Int, &s.partial_min_points},
           {"edge_attempts", Settable::Int, &s.edge_attempts},
+          {"candidate_iterations", Settable::Int, &s.candidate_iterations},
           {"projection.tolerance", Settable::Real, &o.tolerance},
           {"projection.check_tolerance", Settable::Real, &o.check_tolerance},
           {"projection.max_iterations", Settable::Int, &o.max_iterations},

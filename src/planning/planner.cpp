@@ -42,6 +42,7 @@ void PlannerSettings::check() const {
   if (simplify_attempts < 0) bad_setting("simplify_attempts", "must be >= 0");
   if (partial_min_points < 1) bad_setting("partial_min_points", "must be at least 1");
   if (edge_attempts < 1) bad_setting("edge_attempts", "must be at least 1");
+  if (candidate_iterations < 0) bad_setting("candidate_iterations", "must be >= 0");
 }
 
 const char* to_string(Status s) {
@@ -226,10 +227,13 @@ bool Planner<V>::all_valid(const float* pts, int n) {
 }
 
 template <class V>
-std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane) {
+std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane, int extra) {
   load_batch(pts, n);
   const std::uint32_t lanes = n >= 32 ? ~0u : ((1u << n) - 1u);
-  const std::uint32_t ok = simd::bits<V>(space_->project(batch_.data(), first_lane)) & lanes;
+  std::uint32_t ok = simd::bits<V>(space_->project(batch_.data(), first_lane)) & lanes;
+  // Space::project leaves converged lanes where they are, so a first-lane call on the same batch
+  // runs one more iteration: the other lanes take a step and those that then hold count too.
+  for (int k = 0; first_lane && ok && ok != lanes && k < extra; ++k) ok |= simd::bits<V>(space_->project(batch_.data(), true)) & lanes;
   store_batch(pts, n);
   return ok;
 }
@@ -299,8 +303,8 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   // Refinement: bisect every gap above the resolution, a batch of gaps at a time.
   order_.resize(count);
   for (int i = 0; i < count; ++i) order_[i] = i;
-  std::vector<int> gaps;
-  std::vector<float> glen;
+  std::vector<int>& gaps = gaps_;
+  std::vector<float>& glen = glen_;
   for (;;) {
     gaps.clear();
     glen.clear();
@@ -375,11 +379,16 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
     p = steer.data();
   } else if (s_.two_stage) {
     // Stage 1: the steer point and perturbed copies, projected at once; first converged valid wins.
+    // The lane that converges first is the perturbation that happened to land nearest the manifold,
+    // not the point toward the sample; candidate_iterations more iterations let the unperturbed
+    // point (lane 0, tried first) converge too (plane sample: about 3x fewer iterations with 1).
+    // Perturbations: approximately Gaussian (Rng::approx_normal, one draw per coordinate).
     float* c = steer.data() + n;
-    for (int l = 0; l < W; ++l)
-      for (int j = 0; j < n; ++j)
-        c[static_cast<std::size_t>(l) * n + j] = steer[j] + (l == 0 ? 0.0f : static_cast<float>(rng_.normal() * s_.perturbation * step));
-    const std::uint32_t conv = project_points(c, W, true);
+    const float sigma = static_cast<float>(s_.perturbation) * step;
+    std::copy_n(steer.data(), n, c);
+    for (int l = 1; l < W; ++l)
+      for (int j = 0; j < n; ++j) c[static_cast<std::size_t>(l) * n + j] = steer[j] + rng_.approx_normal() * sigma;
+    const std::uint32_t conv = project_points(c, W, true, s_.candidate_iterations);
     const std::uint32_t good = conv ? conv & check_valid(c, W) : 0u;
     // The first valid candidates within twice the step, in lane order; if an edge fails, the next
     // candidate is tried (at most edge_attempts).
@@ -411,8 +420,8 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
     return Extend::Trapped;
   }
   if (s_.dynamic_domain && std::isfinite(t.radius[near])) t.radius[near] *= static_cast<float>(1 + s_.domain_alpha);
-  std::vector<float> node(dense_.end() - n, dense_.end());  // p, or the end of a truncated edge
-  added = t.add(node.data(), near, dense_, std::numeric_limits<float>::infinity());
+  // The node is p, or the end of a truncated edge (add() copies it before it touches its tree).
+  added = t.add(dense_.data() + dense_.size() - n, near, dense_, std::numeric_limits<float>::infinity());
   return reach && !truncated_ ? Extend::Reached : Extend::Advanced;
 }
 

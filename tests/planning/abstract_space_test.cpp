@@ -279,3 +279,27 @@ TEST(CheckPath, ReportsTheFirstViolation) {
 }
 
 }  // namespace
+
+// The cheap perturbation normals (Irwin-Hall sum of four 16-bit uniforms): mean 0, variance 1,
+// within +-sqrt(12), symmetric, and the fraction within one standard deviation close to the
+// Gaussian's 68.3% (Irwin-Hall n = 4: 66.7%); compared with Box-Muller normals of the same Rng.
+TEST(Rng, ApproxNormalMoments) {
+  Rng rng(11);
+  const int n = 400000;
+  double s1 = 0, s2 = 0, s4 = 0, worst = 0;
+  int inside = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = rng.approx_normal();
+    s1 += x, s2 += x * x, s4 += x * x * x * x;
+    worst = std::max(worst, std::abs(x));
+    inside += std::abs(x) <= 1.0;
+  }
+  EXPECT_NEAR(s1 / n, 0.0, 0.01);
+  EXPECT_NEAR(s2 / n, 1.0, 0.01);
+  EXPECT_NEAR(s4 / n, 2.7, 0.05);  // Irwin-Hall n = 4: 3 - 6/(5*4) = 2.7 (Gaussian: 3)
+  EXPECT_LE(worst, std::sqrt(12.0) + 1e-6);
+  EXPECT_NEAR(static_cast<double>(inside) / n, 0.667, 0.01);
+  double b2 = 0;
+  for (int i = 0; i < n; ++i) b2 += std::pow(rng.normal(), 2);
+  EXPECT_NEAR(b2 / n, 1.0, 0.01);
+}

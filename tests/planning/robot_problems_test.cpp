@@ -390,3 +390,32 @@ TEST(RobotProblems, ConnectStopsWithoutProgress) {
   expect_valid(p, plan(p));
   std::filesystem::remove(file);
 }
+
+// Stage 1 keeps projecting candidate_iterations more iterations after the first candidate
+// converges, so the unperturbed steer point (lane 0, tried first) usually wins instead of the
+// perturbation that happened to start nearest the manifold. On plane problems with 50-70 cubes
+// this needs far fewer iterations (measured 2026-12-17: 65 problems x 4 seeds, mean iterations
+// 72-106 -> 34-39); with the extra iterations skipped (the old behaviour) the sum is far higher.
+TEST(RobotProblems, CandidateIterationsLetTheSteerPointWin) {
+  long sum[2] = {0, 0};
+  for (int index : {46, 47, 52, 56, 59}) {
+    for (int seed : {1, 2, 3, 4}) {
+      for (int k = 0; k < 2; ++k) {
+        const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
+                                 R"(plane_problems_sample.json", "index": )" + std::to_string(index) + R"(}})";
+        const Problem p = load_problem_string(text, "import.json", kExamples,
+                                              {"seed=" + std::to_string(seed), "time_limit=30", "max_iterations=20000",
+                                               "candidate_iterations=" + std::to_string(k == 0 ? 0 : 1)});
+        const auto r = plan(p);
+        expect_valid(p, r);
+        sum[k] += r.iterations;
+      }
+    }
+  }
+  std::printf("iterations: candidate_iterations=0 %ld, 1 %ld\n", sum[0], sum[1]);
+  EXPECT_LT(sum[1], sum[0] * 0.7) << "iterations: candidate_iterations=0 " << sum[0] << ", 1 " << sum[1];
+  EXPECT_THROW(load_problem_string(
+                   R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + R"(plane_problems_sample.json", "index": 0}})",
+                   "import.json", kExamples, {"candidate_iterations=-1"}),
+               Error);
+}

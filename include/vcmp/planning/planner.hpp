@@ -1,8 +1,10 @@
 // Bidirectional RRT-Connect over batched validity and projection; constrained when the space is.
 //
 // Constrained extend (two-stage): steer a range-limited step toward the sample, project that point
-// and lanes-1 Gaussian perturbations of it at once, keep the first converged, valid candidate
-// within twice the step; then build the edge: project points placed along it all at once (at most
+// and lanes-1 Gaussian perturbations of it at once until one lane converges, plus
+// candidate_iterations more iterations (so the unperturbed point, if it converges a little later,
+// still competes), keep the first converged, valid candidate in lane order within twice the step;
+// then build the edge: project points placed along it all at once (at most
 // half the resolution apart when one batch of lanes allows it, so bisection is rarely needed), check
 // neighbour spacing, and bisect gaps (interpolate, project, check, in batches) until every gap is
 // within the resolution. The edge's dense points are stored, so a path is dense on the manifold.
@@ -26,19 +28,20 @@ struct PlannerSettings {
   long max_iterations = 20000;  // RRT-Connect iterations (samples)
   double time_limit = 10.0;     // seconds of planning (simplification not counted)
   std::uint64_t seed = 1;
-  bool two_stage = true;        // false: one-stage extend (ablation)
-  double perturbation = 0.3;    // Gaussian std. dev. of candidate perturbations, as a fraction of the step
-  double spacing_factor = 2.0;  // after projection, neighbours may be at most this times the placed spacing apart
-  double refine_ratio = 0.75;   // a bisection point must be within this fraction of its gap from both ends
-  int max_edge_points = 2000;   // an edge needing more dense points is rejected
-  bool dynamic_domain = false;  // dynamic-domain sampling
-  double domain_radius = 0.5;   // radius given to a node whose extension failed
-  double domain_alpha = 0.1;    // growth of a node's radius after a successful extension
-  bool balance = true;          // extend the smaller tree
-  bool partial_extend = false;  // constrained: keep the valid prefix of an edge that hits an obstacle
-  int partial_min_points = 2;   // ... if it has at least this many dense points
-  int edge_attempts = 16;       // two-stage: valid candidates whose edge is tried before the extension fails (16: all lanes)
-  bool simplify = true;         // shortcut the path
+  bool two_stage = true;         // false: one-stage extend (ablation)
+  double perturbation = 0.3;     // std. dev. of the (near-Gaussian) candidate perturbations, as a fraction of the step
+  double spacing_factor = 2.0;   // after projection, neighbours may be at most this times the placed spacing apart
+  double refine_ratio = 0.75;    // a bisection point must be within this fraction of its gap from both ends
+  int max_edge_points = 2000;    // an edge needing more dense points is rejected
+  bool dynamic_domain = false;   // dynamic-domain sampling
+  double domain_radius = 0.5;    // radius given to a node whose extension failed
+  double domain_alpha = 0.1;     // growth of a node's radius after a successful extension
+  bool balance = true;           // extend the smaller tree
+  bool partial_extend = false;   // constrained: keep the valid prefix of an edge that hits an obstacle
+  int partial_min_points = 2;    // ... if it has at least this many dense points
+  int edge_attempts = 16;        // two-stage: valid candidates whose edge is tried before the extension fails (16: all lanes)
+  int candidate_iterations = 1;  // two-stage: projection iterations after the first candidate converges (0: stop there)
+  bool simplify = true;          // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
   void check() const;
@@ -111,8 +114,9 @@ class Planner {
   std::uint32_t check_valid(const float* pts, int n);
   /// True when all n <= lanes points are valid (may stop at the first invalid one).
   bool all_valid(const float* pts, int n);
-  /// Projects n <= lanes points in place; returns converged bits.
-  std::uint32_t project_points(float* pts, int n, bool first_lane);
+  /// Projects n <= lanes points in place; returns converged bits. first_lane: stop once a lane has
+  /// converged, after `extra` more iterations (the lanes converged by then count).
+  std::uint32_t project_points(float* pts, int n, bool first_lane, int extra = 0);
   void load_batch(const float* pts, int n);
   void store_batch(float* pts, int n) const;
   float dist(const float* a, const float* b) const;
@@ -126,7 +130,8 @@ class Planner {
   std::vector<V> batch_;
   std::vector<float> lo_, hi_;  // joint limits rounded inward to float
   std::vector<float> scratch_, pts_, mids_, dense_, cand_;
-  std::vector<int> order_, next_order_;
+  std::vector<int> order_, next_order_, gaps_;
+  std::vector<float> glen_;
   bool truncated_ = false;
 };
 

@@ -35,6 +35,16 @@ class Rng {
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   /// Uniform integer in [0, n).
   std::uint64_t below(std::uint64_t n) { return n ? next() % n : 0; }
+  /// Approximately standard normal, cheap: the sum of the four 16-bit quarters of one draw
+  /// (Irwin-Hall, n = 4), centred and scaled to mean 0, variance 1; bounded by +-sqrt(12) = +-3.46.
+  float approx_normal() {
+    const std::uint64_t x = next();
+    const std::uint32_t s = static_cast<std::uint32_t>((x & 0xFFFF) + ((x >> 16) & 0xFFFF) + ((x >> 32) & 0xFFFF) + (x >> 48));
+    // Each quarter is uniform on {0..65535}: mean 32767.5, variance (65536^2 - 1) / 12.
+    constexpr float kMean = 4 * 32767.5f;
+    constexpr float kScale = 1.7320508f / 65536.0f;  // 1 / sqrt(4 * 65536^2 / 12)
+    return (static_cast<float>(s) - kMean) * kScale;
+  }
   /// Standard normal (Box-Muller).
   double normal() {
     if (has_spare_) {

@@ -471,18 +471,21 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   {
     std::vector<float> both(fs);
     both.insert(both.end(), fg.begin(), fg.end());
+    // The constraints likewise: a float test first (Space::certainly_on_manifold), the double
+    // check only where it is unsure (it was ~14% of plan() on one-iteration plane problems).
     const std::uint32_t fast = check_valid(both.data(), 2);
-    auto verdict = [&](const std::vector<double>& q, bool valid_in_float) {
+    const std::uint32_t held = simd::bits<V>(space_->certainly_on_manifold(batch_.data()));
+    auto verdict = [&](const std::vector<double>& q, bool valid_in_float, bool held_in_float) {
       if (!valid_in_float)
         if (auto v = space_->invalidity(q.data()); !v.empty()) return v;
-      return space_->constraint_violation(q.data());
+      return held_in_float ? std::string() : space_->constraint_violation(q.data());
     };
-    if (auto v = verdict(start, fast & 1u); !v.empty()) {
+    if (auto v = verdict(start, fast & 1u, held & 1u); !v.empty()) {
       r.status = Status::StartInvalid;
       r.reason = "start: " + v;
       return r;
     }
-    if (auto v = verdict(goal, fast & 2u); !v.empty()) {
+    if (auto v = verdict(goal, fast & 2u, held & 2u); !v.empty()) {
       r.status = Status::GoalInvalid;
       r.reason = "goal: " + v;
       return r;

@@ -419,3 +419,55 @@ TEST(RobotProblems, CandidateIterationsLetTheSteerPointWin) {
                    "import.json", kExamples, {"candidate_iterations=-1"}),
                Error);
 }
+
+// RobotSpace::certainly_on_manifold (the planner's float shortcut for the endpoints' constraint
+// check) against the double-precision check: a lane it accepts must pass constraint_violation;
+// points projected in double precision are accepted; points moved off the manifold are not all
+// accepted. A plane sample problem with its orientation free (one row) and held (four rows).
+TEST(RobotProblems, CertainlyOnManifoldImpliesTheDoubleCheck) {
+  constexpr int W = simd::width<simd::Default>;
+  for (const std::string file : {"plane_problems_sample.json"}) {
+    for (int keep = 0; keep < 2; ++keep) {
+      const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + file +
+                               R"(", "index": 10, "keep_orientation": )" + (keep ? "true" : "false") + "}}";
+      const Problem p = load_problem_string(text, "import.json", kExamples);
+      auto space = p.space<simd::Default>();
+      const int n = space->dof();
+      ProjectionSettings ps = p.projection.settings(*p.constraints);
+      ps.tolerance = 1e-5;
+      planning::Rng rng(5);
+      std::vector<simd::Default> q(n);
+      std::vector<std::vector<float>> lanes(W, std::vector<float>(n));
+      alignas(64) float col[W];
+      int held = 0, exact = 0, off_rejected = 0;
+      for (int b = 0; b < 40; ++b) {
+        for (int l = 0; l < W; ++l) {
+          std::vector<double> x(n);
+          for (int j = 0; j < n; ++j) x[j] = rng.uniform(space->lower(j), space->upper(j));
+          if (!project_reference(*p.constraints, ps, x)) x = p.start;
+          const double off = (l % 4) * 1e-4;  // 0, 1e-4, 2e-4, 3e-4 rad on every joint
+          for (int j = 0; j < n; ++j)
+            lanes[l][j] = static_cast<float>(std::clamp(x[j] + off * (j % 2 ? 1 : -1), space->lower(j), space->upper(j)));
+        }
+        for (int j = 0; j < n; ++j) {
+          for (int l = 0; l < W; ++l) col[l] = lanes[l][j];
+          q[j] = simd::load<simd::Default>(col);
+        }
+        const std::uint32_t bits = simd::bits<simd::Default>(space->certainly_on_manifold(q.data()));
+        for (int l = 0; l < W; ++l) {
+          const std::vector<double> d(lanes[l].begin(), lanes[l].end());
+          const bool passes = space->constraint_violation(d.data()).empty();
+          const bool h = (bits >> l) & 1u;
+          if (h) EXPECT_TRUE(passes) << "batch " << b << " lane " << l << ": " << space->constraint_violation(d.data());
+          held += h;
+          if (l % 4 == 0) exact += h;
+          if (l % 4 == 3) off_rejected += !h;
+        }
+      }
+      EXPECT_GT(exact, 40 * W / 4 * 9 / 10) << "keep " << keep;  // projected points: (almost) all accepted
+      EXPECT_GT(off_rejected, 0) << "keep " << keep;
+      std::printf("keep_orientation %d: accepted %d of %d, exact %d, 3e-4 off rejected %d\n", keep, held, 40 * W, exact, off_rejected);
+      EXPECT_GT(held, 0);
+    }
+  }
+}

@@ -7,6 +7,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "vcmp/collision/checker.hpp"
 #include "vcmp/constraint/constraint_set.hpp"
@@ -76,6 +77,18 @@ class RobotSpace final : public Space<V> {
     if (!cs_) return simd::mask_true<V>();
     return vcmp::project(*cs_, settings_, q, *pscr_, first_lane ? ProjectMode::FirstLane : ProjectMode::AllLanes);
   }
+  /// A lane the float projection leaves where it is holds every constraint within `tolerance` in
+  /// float; float rounding of FK (about 1e-6) is far below the gap to check_tolerance, so the
+  /// double check passes. Used only when check_tolerance >= 1.5 tolerance.
+  simd::Mask<V> certainly_on_manifold(const V* q) override {
+    if (!cs_) return simd::mask_true<V>();
+    if (!(opt_.check_tolerance >= 1.5 * opt_.tolerance)) return simd::mask_false<V>();
+    const int n = dof();
+    probe_.assign(q, q + n);
+    simd::Mask<V> same = vcmp::project(*cs_, settings_, probe_.data(), *pscr_, ProjectMode::FirstLane);
+    for (int j = 0; j < n; ++j) same = same && (probe_[j] == q[j]);
+    return same;
+  }
   /// Settings and statistics of the last projection (null when unconstrained).
   const ProjectionSettings& projection_settings() const { return settings_; }
   const ProjectionScratch<V>* projection_scratch() const { return pscr_.get(); }
@@ -108,6 +121,7 @@ class RobotSpace final : public Space<V> {
   CollisionScratch<V> cscr_;
   ProjectionSettings settings_;
   std::unique_ptr<ProjectionScratch<V>> pscr_;
+  std::vector<V> probe_;
 };
 
 }  // namespace vcmp::planning

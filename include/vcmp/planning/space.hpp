@@ -43,6 +43,13 @@ class Space : public PointChecker {
   /// Projects every lane onto the manifold in place; returns the lanes that converged.
   /// first_lane: the caller only needs one converged lane, projection may stop once one has.
   virtual simd::Mask<V> project(V* q, bool first_lane) = 0;
+  /// Lanes that certainly pass the double-precision constraint check (constraint_violation), by a
+  /// cheaper float test; a false lane may pass too (ask constraint_violation). Default: every lane
+  /// of an unconstrained space, none of a constrained one.
+  virtual simd::Mask<V> certainly_on_manifold(const V* q) {
+    (void)q;
+    return constrained() ? simd::mask_false<V>() : simd::mask_true<V>();
+  }
   virtual std::unique_ptr<Space> clone() const = 0;
 };
 

@@ -58,6 +58,13 @@ inline M mask_and(const M& a, const M& b) {
     return a & b;
 }
 template <class M>
+inline M mask_or(const M& a, const M& b) {
+  if constexpr (std::is_same_v<M, bool>)
+    return a || b;
+  else
+    return a | b;
+}
+template <class M>
 inline M mask_andnot(const M& a, const M& b) {
   if constexpr (std::is_same_v<M, bool>)
     return a && !b;
@@ -380,6 +387,49 @@ void prune_pairs(const Model& m, PackedRobot& R, bool use_cache) {
   }
 }
 
+// Links with more than kGroupMin spheres get groups of about kGroupSize spheres: sorted along the
+// longest side of the link's box (body frame), cut into consecutive runs, each with its bounding sphere.
+constexpr int kGroupMin = 6, kGroupSize = 3;
+
+void make_groups(PackedRobot& R) {
+  for (PackedLink& L : R.links) {
+    L.group_begin = L.group_end = static_cast<int>(R.groups.size());
+    const int n = L.end - L.begin;
+    if (n <= kGroupMin) continue;
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (int i = L.begin; i < L.end; ++i) {
+      const float p[3] = {R.x[i], R.y[i], R.z[i]};
+      for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k]), hi[k] = std::max(hi[k], p[k]);
+    }
+    const int axis = hi[0] - lo[0] >= hi[1] - lo[1] && hi[0] - lo[0] >= hi[2] - lo[2] ? 0 : (hi[1] - lo[1] >= hi[2] - lo[2] ? 1 : 2);
+    const std::vector<float>& key = axis == 0 ? R.x : axis == 1 ? R.y : R.z;
+    std::vector<int> idx(n);
+    std::iota(idx.begin(), idx.end(), L.begin);
+    std::stable_sort(idx.begin(), idx.end(), [&](int a, int b) { return key[a] < key[b]; });
+    const int count = (n + kGroupSize - 1) / kGroupSize;
+    for (int g = 0; g < count; ++g) {
+      const int b = g * n / count, e = (g + 1) * n / count;
+      std::vector<std::pair<Vec3d, double>> spheres;
+      collision::Group G;
+      G.begin = static_cast<int>(R.group_spheres.size());
+      for (int k = b; k < e; ++k) {
+        R.group_spheres.push_back(idx[k]);
+        spheres.push_back({Vec3d{R.x[idx[k]], R.y[idx[k]], R.z[idx[k]]}, R.r[idx[k]]});
+      }
+      G.end = static_cast<int>(R.group_spheres.size());
+      Vec3d c;
+      double r;
+      bounding_sphere(spheres, c, r);
+      G.c[0] = static_cast<float>(c.x);
+      G.c[1] = static_cast<float>(c.y);
+      G.c[2] = static_cast<float>(c.z);
+      G.radius = static_cast<float>(r + kPad);
+      R.groups.push_back(G);
+    }
+    L.group_end = static_cast<int>(R.groups.size());
+  }
+}
+
 std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<Attachment>& atts, bool self_collision,
                                               bool use_cache = true) {
   auto out = std::make_shared<PackedRobot>();
@@ -473,6 +523,8 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
   }
 
   prune_pairs(m, R, use_cache);
+  for (const float r : R.r) R.r2.push_back(r * r);
+  make_groups(R);
 
   const float inf = std::numeric_limits<float>::infinity();
   for (int j = 0; j < m.dof_count(); ++j) {
@@ -523,6 +575,12 @@ void CollisionScratch<V>::fit(const CollisionModel& cm) {
     ly.resize(R.links.size());
     lz.resize(R.links.size());
   }
+  if (gx.size() != R.groups.size()) {
+    gx.resize(R.groups.size());
+    gy.resize(R.groups.size());
+    gz.resize(R.groups.size());
+  }
+  if (groups_placed.size() != R.links.size()) groups_placed.resize(R.links.size());
   if (static_cast<int>(q.size()) != m.dof_count()) q.resize(m.dof_count());
 }
 
@@ -587,9 +645,54 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
     return stop_at_first || !simd::any(alive);
   };
 
-  // Robot and attachments against the environment.
+  // Robot and attachments against the environment. At a leaf, each obstacle the link's bound
+  // reaches is tested against the link's sphere groups (if it has any), then their spheres.
   if (!E.nodes.empty()) {
     int stack[64];
+    std::fill(s.groups_placed.begin(), s.groups_placed.end(), 0);
+    const int* GS = R.group_spheres.data();
+    // Sphere i on lanes `lanes` against obstacle o (kind K): hit lanes.
+    auto sphere_hits = [&]<ShapeKind K, bool A>(const collision::PackedObstacle& o, int i, const M& lanes) {
+      float rr;
+      if constexpr (K == ShapeKind::Sphere || K == ShapeKind::Capsule) {
+        const float t = R.r[i] + o.rounding;
+        rr = t * t;
+      } else {
+        rr = R.r2[i];
+      }
+      return mask_and(collision::core_distance2<K, A>(o, X[i], Y[i], Z[i]) < V(rr), lanes);
+    };
+    // The link's spheres on lanes `hb` against obstacle o; true when checking can stop. Hits are
+    // gathered over the spheres (one branch per obstacle or group, not per sphere).
+    auto spheres_vs = [&]<ShapeKind K, bool A>(const collision::PackedObstacle& o, const PackedLink& L, const M& hb) {
+      M acc = simd::mask_false<V>();
+      if (L.group_begin == L.group_end) {
+        for (int i = L.begin; i < L.end; ++i) acc = mask_or(acc, sphere_hits.template operator()<K, A>(o, i, hb));
+      } else {
+        for (int g = L.group_begin; g < L.group_end; ++g) {
+          const collision::Group& G = R.groups[g];
+          const float t = G.radius + o.rounding;
+          const M gh = mask_and(collision::core_distance2<K, A>(o, s.gx[g], s.gy[g], s.gz[g]) < V(t * t), hb);
+          if (!simd::any(gh)) continue;
+          for (int k = G.begin; k < G.end; ++k) acc = mask_or(acc, sphere_hits.template operator()<K, A>(o, GS[k], gh));
+        }
+      }
+      return simd::any(acc) && kill(acc);
+    };
+    auto dispatch = [&](const collision::PackedObstacle& o, const PackedLink& L, const M& hb) {
+      switch (o.kind) {
+        case ShapeKind::Sphere:
+          return spheres_vs.template operator()<ShapeKind::Sphere, false>(o, L, hb);
+        case ShapeKind::Capsule:
+          return spheres_vs.template operator()<ShapeKind::Capsule, false>(o, L, hb);
+        case ShapeKind::Cylinder:
+          return spheres_vs.template operator()<ShapeKind::Cylinder, false>(o, L, hb);
+        case ShapeKind::Cuboid:
+          return o.aligned ? spheres_vs.template operator()<ShapeKind::Cuboid, true>(o, L, hb)
+                           : spheres_vs.template operator()<ShapeKind::Cuboid, false>(o, L, hb);
+      }
+      return false;
+    };
     for (int l : R.env_order) {
       const PackedLink& L = R.links[l];
       const V &cx = s.lx[l], &cy = s.ly[l], &cz = s.lz[l];
@@ -608,10 +711,18 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
           const collision::PackedObstacle& o = E.obstacles[k];
           const M hb = mask_and(collision::ball_hits(o, cx, cy, cz, L.radius), alive);
           if (!simd::any(hb)) continue;
-          for (int i = L.begin; i < L.end; ++i) {
-            const M h = mask_and(collision::ball_hits(o, X[i], Y[i], Z[i], R.r[i]), hb);
-            if (simd::any(h) && kill(h)) return alive;
+          if (!s.groups_placed[l]) {
+            s.groups_placed[l] = 1;
+            const Transform<V>& t = s.kin.body_pose[L.body];
+            for (int g = L.group_begin; g < L.group_end; ++g) {
+              const collision::Group& G = R.groups[g];
+              const Vec3<V> c = place(t, G.c[0], G.c[1], G.c[2]);
+              s.gx[g] = c.x;
+              s.gy[g] = c.y;
+              s.gz[g] = c.z;
+            }
           }
+          if (dispatch(o, L, hb)) return alive;
         }
       }
     }
@@ -629,11 +740,13 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
       const int i = C.sphere;
       const M h1 = mask_and(collision::balls_overlap(X[i], Y[i], Z[i], bx, by, bz, R.r[i] + B.radius), hb);
       if (!simd::any(h1)) continue;
+      M acc = simd::mask_false<V>();  // one branch per candidate, not per partner
       for (int k = C.begin; k < C.end; ++k) {
         const int j = R.partners[k];
-        const M h = mask_and(collision::balls_overlap(X[i], Y[i], Z[i], X[j], Y[j], Z[j], R.r[i] + R.r[j]), h1);
-        if (simd::any(h) && kill(h)) return alive;
+        acc = mask_or(acc, collision::balls_overlap(X[i], Y[i], Z[i], X[j], Y[j], Z[j], R.r[i] + R.r[j]));
       }
+      acc = mask_and(acc, h1);
+      if (simd::any(acc) && kill(acc)) return alive;
     }
   }
   return alive;

@@ -1,8 +1,11 @@
 // Whole-robot checks: environment against FCL, self-collision against a brute-force double check,
 // attachments, joint limits and motion validation, at every lane width.
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "common.hpp"
+#include "vcmp/io/scene.hpp"
 #include "vcmp/robot/kinematics.hpp"
 
 namespace vcmp::testing {
@@ -165,6 +168,112 @@ TYPED_TEST(Robot, SelfCollisionAgreesWithBruteForce) {
             << " within the band\n";
   EXPECT_GT(colliding, cases / 20);
   EXPECT_LT(colliding, cases * 19 / 20);
+}
+
+// Links with many spheres have groups: every sphere of such a link is in exactly one of its groups
+// and inside the group's bounding sphere (the checker skips a group's spheres when the bound is clear).
+TEST(Robot, SphereGroupsCoverTheirLinks) {
+  Attachment att = pen();
+  const CollisionModel cm(panda(), std::make_shared<const Environment>(), {att});
+  const auto& R = cm.packed_robot();
+  int grouped = 0;
+  for (const auto& L : R.links) {
+    if (L.group_begin == L.group_end) continue;
+    ++grouped;
+    std::vector<int> seen(L.end - L.begin, 0);
+    for (int g = L.group_begin; g < L.group_end; ++g) {
+      const auto& G = R.groups[g];
+      EXPECT_GE(G.end - G.begin, 1);
+      for (int k = G.begin; k < G.end; ++k) {
+        const int i = R.group_spheres[k];
+        ASSERT_GE(i, L.begin);
+        ASSERT_LT(i, L.end);
+        ++seen[i - L.begin];
+        const double dx = R.x[i] - G.c[0], dy = R.y[i] - G.c[1], dz = R.z[i] - G.c[2];
+        EXPECT_LE(std::sqrt(dx * dx + dy * dy + dz * dz) + R.r[i], G.radius) << L.name << " group " << g;
+      }
+    }
+    for (int c : seen) EXPECT_EQ(c, 1) << L.name;
+  }
+  EXPECT_EQ(grouped, 3);  // panda_link5 (12 spheres), panda_hand (18), the pen (9)
+}
+
+// The maze with the pen, self-collision on, at configurations around the 200 maze start/goal
+// configurations (the pen among the walls: many obstacles per BVH leaf reach the pen's bound, the
+// path that tests each sphere against the leaf's box first) and uniform ones. Reference: FCL for
+// the environment and the pen against the links, a brute-force double check of every self pair.
+// valid() is compared lane by lane, all_valid() (its early exit) with the batch verdict.
+TYPED_TEST(Robot, MazeWithPenAgreesWithReferences) {
+  using V = TypeParam;
+  constexpr int W = simd::width<V>;
+  const auto model = panda();
+  const std::string dir = shared_dir() + "/benchmarks/mcvamp/";
+  const auto env = std::make_shared<const Environment>(load_scene_file(dir + "maze_scene.json"));
+  const auto atts = load_scene_attachments(dir + "maze_scene.json", *model);
+  ASSERT_EQ(atts.size(), 1u);
+  const CollisionModel cm(model, env, atts);
+  CollisionScratch<V> scratch(cm);
+  std::vector<std::shared_ptr<fcl::CollisionObjectd>> obs;
+  for (const Obstacle& o : env->obstacles()) obs.push_back(fcl_object(o));
+  std::vector<std::vector<double>> seeds;
+  {
+    std::ifstream in(dir + "maze_pen_problems.json");
+    for (const auto& p : nlohmann::json::parse(in))
+      for (const char* key : {"problem_start", "problem_end"}) seeds.push_back(p[key].get<std::vector<double>>());
+  }
+  std::mt19937 rng(23 + W);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int cases = 0, in_band = 0, colliding = 0, batches_mixed = 0;
+  for (int batch = 0; batch < 2048 / W; ++batch) {
+    std::vector<std::vector<double>> qs;
+    for (int i = 0; i < W; ++i) {
+      if (batch % 4 == 3) {
+        qs.push_back(random_configuration(*model, rng));
+        continue;
+      }
+      // Around a maze configuration, by up to 0.05, 0.1 or 0.2 rad per joint.
+      const double spread = 0.05 * (1 << (batch % 3));
+      auto q = seeds[rng() % seeds.size()];
+      for (int j = 0; j < model->dof_count(); ++j)
+        q[j] = static_cast<float>(std::clamp(q[j] + spread * u(rng), model->dofs[j].lower, model->dofs[j].upper));
+      qs.push_back(q);
+    }
+    const auto q = pack_lanes<V>(qs);
+    const std::uint32_t valid = simd::bits<V>(cm.valid(q.data(), scratch));
+    bool all_ref = true, any_band = false, any_free = false;
+    for (int i = 0; i < W; ++i) {
+      int rc = 0;
+      const auto spheres = world_spheres(*model, qs[i], &atts[0], &rc);
+      int v = fcl_verdict(spheres, rc, obs, *env, *model);
+      for (const auto& [a, b] : model->self_pairs) {
+        const CollisionLink &la = model->collision_links[a], &lb = model->collision_links[b];
+        for (int s = la.sphere_begin; s < la.sphere_end; ++s)
+          for (int t = lb.sphere_begin; t < lb.sphere_end; ++t) {
+            const Vec3d d = spheres[s].c - spheres[t].c;
+            const double gap = std::sqrt(dot(d, d)) - spheres[s].r - spheres[t].r;
+            if (std::abs(gap) < kBand) v = -1;
+            if (gap < 0 && v == 0) v = 1;
+          }
+      }
+      ++cases;
+      if (v < 0) {
+        ++in_band;
+        any_band = true;
+        continue;
+      }
+      colliding += v;
+      any_free = any_free || v == 0;
+      all_ref = all_ref && v == 0;
+      EXPECT_EQ(v == 0, bool((valid >> i) & 1u)) << "batch " << batch << " lane " << i;
+    }
+    batches_mixed += any_free && !all_ref;
+    if (!any_band) EXPECT_EQ(cm.all_valid(q.data(), scratch), all_ref) << "batch " << batch;
+  }
+  std::cout << "[ lanes " << W << " ] maze with pen: " << cases << " configurations, " << colliding << " colliding, " << in_band
+            << " within the band\n";
+  EXPECT_GT(colliding, cases / 5);
+  EXPECT_LT(colliding, cases * 4 / 5);
+  if (W > 1) EXPECT_GT(batches_mixed, 2048 / W / 4);
 }
 
 // The checker drops the sphere pairs of checked link pairs that its reach analysis proves can never

@@ -1,9 +1,10 @@
 // Batched collision checking of robot configurations (one per lane): joint limits, robot versus
 // environment, self-collision and attached objects, plus straight-edge motion validation.
 //
-// Hierarchy: every collision link (and attachment) has a bounding sphere; the environment is a
-// bounding-volume hierarchy of obstacle boxes. A link's spheres are placed and tested only where its
-// bounding sphere reaches an obstacle (or, for self-collision, the other link's bounding sphere).
+// Hierarchy: every collision link (and attachment) has a bounding sphere, links with many spheres
+// also groups of a few spheres with their own bounds; the environment is a bounding-volume hierarchy
+// of obstacle boxes. A link's spheres are tested only where its bounding sphere (then its group's)
+// reaches an obstacle (or, for self-collision, the other link's bounding sphere).
 // Lanes already found in collision are masked out of further tests.
 #pragma once
 
@@ -65,7 +66,12 @@ struct PackedLink {
   float c[3], radius;      // bounding sphere in the body frame
   int begin = 0, end = 0;  // spheres
   bool attachment = false;
-  int source = 0;  // Model::collision_links index or attachment index
+  int source = 0;                      // Model::collision_links index or attachment index
+  int group_begin = 0, group_end = 0;  // sphere groups (none for links with few spheres)
+};
+struct Group {  // a few spheres of one link (nearby along the link) with their bounding sphere
+  float c[3], radius;
+  int begin = 0, end = 0;  // PackedRobot::group_spheres
 };
 struct Candidate {  // a sphere of link A and the spheres of link B it can reach: partners[begin, end)
   int sphere = 0, begin = 0, end = 0;
@@ -76,6 +82,9 @@ struct LinkPair {  // links a, b whose spheres can touch within the joint limits
 struct PackedRobot {
   std::vector<PackedLink> links;                              // robot collision links, then attachments
   std::vector<float> x, y, z, r;                              // sphere centres in the body frame, radii
+  std::vector<float> r2;                                      // r * r (the threshold against unrounded obstacles)
+  std::vector<Group> groups;                                  // per link [group_begin, group_end), body frame
+  std::vector<int> group_spheres;                             // sphere indices of the groups
   std::vector<int> env_order;                                 // links in the order they are checked against the environment
   std::vector<std::pair<int, int>> self_pairs, attach_pairs;  // every pair that is checked (links)
   // The same pairs reduced to the sphere pairs that can come within reach of each other for some
@@ -93,10 +102,12 @@ struct PackedRobot {
 /// from the same robot); it adapts itself if used with a model that has more links.
 template <class V>
 struct CollisionScratch {
-  KinematicsData<V> kin;      // kin.sx/sy/sz: every sphere centre (world), attachments after the robot's
-  std::vector<V> lx, ly, lz;  // link bounding-sphere centres (world)
-  std::vector<V> q;           // configurations for motion validation
-  std::vector<int> order;     // coarse-to-fine batch order
+  KinematicsData<V> kin;                     // kin.sx/sy/sz: every sphere centre (world), attachments after the robot's
+  std::vector<V> lx, ly, lz;                 // link bounding-sphere centres (world)
+  std::vector<V> gx, gy, gz;                 // group bounding-sphere centres (world), placed when first needed
+  std::vector<unsigned char> groups_placed;  // per link, during one check
+  std::vector<V> q;                          // configurations for motion validation
+  std::vector<int> order;                    // coarse-to-fine batch order
   std::vector<std::pair<int, int>> spans;
   explicit CollisionScratch(const CollisionModel& cm);
   void fit(const CollisionModel& cm);

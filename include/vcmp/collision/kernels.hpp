@@ -24,40 +24,55 @@ struct PackedObstacle {
 
 PackedObstacle pack(const Obstacle& o, int source);
 
-/// Squared distance from lane points to the obstacle's core (0 inside the core).
-template <class V>
+/// Squared distance from lane points to the core of an obstacle of kind K (0 inside the core);
+/// Aligned: a cuboid whose rotation is the identity (ignored for other kinds).
+template <ShapeKind K, bool Aligned, class V>
 inline V core_distance2(const PackedObstacle& o, const V& x, const V& y, const V& z) {
   const V dx = x - V(o.c[0]), dy = y - V(o.c[1]), dz = z - V(o.c[2]);
-  switch (o.kind) {
-    case ShapeKind::Sphere:
-      return simd::fma(dx, dx, simd::fma(dy, dy, dz * dz));
-    case ShapeKind::Capsule:
-    case ShapeKind::Cylinder: {
-      const V ax(o.r[2]), ay(o.r[5]), az(o.r[8]);
-      V t = simd::fma(dx, ax, simd::fma(dy, ay, dz * az));
-      const V L(o.half_length);
-      if (o.kind == ShapeKind::Capsule) t = simd::clamp(t, -L, L);
-      const V px = simd::fnma(t, ax, dx), py = simd::fnma(t, ay, dy), pz = simd::fnma(t, az, dz);
-      const V p2 = simd::fma(px, px, simd::fma(py, py, pz * pz));
-      if (o.kind == ShapeKind::Capsule) return p2;
+  if constexpr (K == ShapeKind::Sphere) {
+    return simd::fma(dx, dx, simd::fma(dy, dy, dz * dz));
+  } else if constexpr (K == ShapeKind::Capsule || K == ShapeKind::Cylinder) {
+    const V ax(o.r[2]), ay(o.r[5]), az(o.r[8]);
+    V t = simd::fma(dx, ax, simd::fma(dy, ay, dz * az));
+    const V L(o.half_length);
+    if constexpr (K == ShapeKind::Capsule) t = simd::clamp(t, -L, L);
+    const V px = simd::fnma(t, ax, dx), py = simd::fnma(t, ay, dy), pz = simd::fnma(t, az, dz);
+    const V p2 = simd::fma(px, px, simd::fma(py, py, pz * pz));
+    if constexpr (K == ShapeKind::Capsule) {
+      return p2;
+    } else {
       const V zero(0.0f);
       const V dr = simd::max(simd::sqrt(p2) - V(o.radius), zero);
       const V dh = simd::max(simd::abs(t) - L, zero);
       return simd::fma(dr, dr, dh * dh);
     }
-    case ShapeKind::Cuboid: {
-      V lx = dx, ly = dy, lz = dz;
-      if (!o.aligned) {
-        lx = simd::fma(V(o.r[0]), dx, simd::fma(V(o.r[3]), dy, V(o.r[6]) * dz));
-        ly = simd::fma(V(o.r[1]), dx, simd::fma(V(o.r[4]), dy, V(o.r[7]) * dz));
-        lz = simd::fma(V(o.r[2]), dx, simd::fma(V(o.r[5]), dy, V(o.r[8]) * dz));
-      }
-      const V zero(0.0f);
-      const V ex = simd::max(simd::abs(lx) - V(o.h[0]), zero);
-      const V ey = simd::max(simd::abs(ly) - V(o.h[1]), zero);
-      const V ez = simd::max(simd::abs(lz) - V(o.h[2]), zero);
-      return simd::fma(ex, ex, simd::fma(ey, ey, ez * ez));
+  } else {
+    V lx = dx, ly = dy, lz = dz;
+    if constexpr (!Aligned) {
+      lx = simd::fma(V(o.r[0]), dx, simd::fma(V(o.r[3]), dy, V(o.r[6]) * dz));
+      ly = simd::fma(V(o.r[1]), dx, simd::fma(V(o.r[4]), dy, V(o.r[7]) * dz));
+      lz = simd::fma(V(o.r[2]), dx, simd::fma(V(o.r[5]), dy, V(o.r[8]) * dz));
     }
+    const V zero(0.0f);
+    const V ex = simd::max(simd::abs(lx) - V(o.h[0]), zero);
+    const V ey = simd::max(simd::abs(ly) - V(o.h[1]), zero);
+    const V ez = simd::max(simd::abs(lz) - V(o.h[2]), zero);
+    return simd::fma(ex, ex, simd::fma(ey, ey, ez * ez));
+  }
+}
+
+/// Squared distance from lane points to the obstacle's core (0 inside the core).
+template <class V>
+inline V core_distance2(const PackedObstacle& o, const V& x, const V& y, const V& z) {
+  switch (o.kind) {
+    case ShapeKind::Sphere:
+      return core_distance2<ShapeKind::Sphere, false>(o, x, y, z);
+    case ShapeKind::Capsule:
+      return core_distance2<ShapeKind::Capsule, false>(o, x, y, z);
+    case ShapeKind::Cylinder:
+      return core_distance2<ShapeKind::Cylinder, false>(o, x, y, z);
+    case ShapeKind::Cuboid:
+      return o.aligned ? core_distance2<ShapeKind::Cuboid, true>(o, x, y, z) : core_distance2<ShapeKind::Cuboid, false>(o, x, y, z);
   }
   return V(0.0f);
 }

@@ -47,27 +47,8 @@ void apply_bounds(const Constraint& c, int nd, const V* f, V* e, V* J) {
 template <class V>
 void chain_point_jacobian(const Model& m, const KinematicsData<V>& d, const std::vector<int>& chain, const Vec3<V>& point, V* J) {
   const int nd = m.dof_count();
-  for (int b : chain) {
-    const Body& bb = m.bodies[b];
-    const int col = bb.dof;
-    if (col < 0) continue;
-    const Transform<V>& t = d.body_pose[b];
-    const Vec3<V> axis = column(t, 2);
-    const V k = lift<V>(bb.multiplier);
-    if (bb.type == JointType::Revolute) {
-      const Vec3<V> v = cross(axis, point - translation(t));
-      J[col] = simd::fma(k, v.x, J[col]);
-      J[nd + col] = simd::fma(k, v.y, J[nd + col]);
-      J[2 * nd + col] = simd::fma(k, v.z, J[2 * nd + col]);
-      J[3 * nd + col] = simd::fma(k, axis.x, J[3 * nd + col]);
-      J[4 * nd + col] = simd::fma(k, axis.y, J[4 * nd + col]);
-      J[5 * nd + col] = simd::fma(k, axis.z, J[5 * nd + col]);
-    } else if (bb.type == JointType::Prismatic) {
-      J[col] = simd::fma(k, axis.x, J[col]);
-      J[nd + col] = simd::fma(k, axis.y, J[nd + col]);
-      J[2 * nd + col] = simd::fma(k, axis.z, J[2 * nd + col]);
-    }
-  }
+  for (int b : chain)
+    if (m.bodies[b].dof >= 0) add_joint_column(m.bodies[b], d.body_pose[b], point, nd, m.bodies[b].dof, J);
 }
 
 /// Zeroes the columns `cols` of `rows` rows of a row-major matrix with nd columns.

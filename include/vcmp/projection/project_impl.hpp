@@ -175,6 +175,17 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
 
 namespace detail {
 
+/// Sum over `cols` of a[col] * b[col]; all n columns contiguously when cols holds them all.
+template <class V>
+V dot_over_columns(const V* a, const V* b, int n, const std::vector<int>& cols) {
+  V acc = V(0);
+  if (static_cast<int>(cols.size()) == n)
+    for (int col = 0; col < n; ++col) acc = simd::fma(a[col], b[col], acc);
+  else
+    for (int col : cols) acc = simd::fma(a[col], b[col], acc);
+  return acc;
+}
+
 /// dq = step for the residual e and Jacobian J (row-major, n columns) of constraints [first, last)
 /// of the set, their rows stacked in order.
 template <class V>
@@ -204,12 +215,7 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
               const int jn = c == a ? i + 1 : set[c].rows;
               for (int j = 0; j < jn; ++j) {
                 const V* Jj = J + row[rc + j] * n;
-                V acc = V(0);
-                if (static_cast<int>(cols.size()) == n)
-                  for (int col = 0; col < n; ++col) acc = simd::fma(Ji[col], Jj[col], acc);
-                else
-                  for (int col : cols) acc = simd::fma(Ji[col], Jj[col], acc);
-                A[(ra + i) * k + rc + j] = acc;
+                A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, n, cols);
               }
             }
           }
@@ -241,12 +247,7 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
             const int jn = c == a ? i + 1 : set[c].rows;
             for (int j = 0; j < jn; ++j) {
               const V* Jj = J + (rc + j) * n;
-              V acc = V(0);
-              if (static_cast<int>(cols.size()) == n)  // dense: contiguous
-                for (int col = 0; col < n; ++col) acc = simd::fma(Ji[col], Jj[col], acc);
-              else
-                for (int col : cols) acc = simd::fma(Ji[col], Jj[col], acc);
-              A[(ra + i) * k + rc + j] = acc;
+              A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, n, cols);
             }
           }
         }

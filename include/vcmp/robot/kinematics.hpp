@@ -392,6 +392,27 @@ Transform<V> frame_pose(const Model& m, const KinematicsData<V>& d, int frame) {
   return compose(d.body_pose[f.body], lift<V>(f.offset));
 }
 
+/// Adds one joint's geometric Jacobian column (6 rows of a row-major matrix with nd columns, column c)
+/// for a point in world coordinates; t is the pose of the joint's body.
+template <class V>
+void add_joint_column(const Body& bb, const Transform<V>& t, const Vec3<V>& point, int nd, int c, V* J) {
+  const Vec3<V> axis = column(t, 2);
+  const V k = lift<V>(bb.multiplier);
+  if (bb.type == JointType::Revolute) {
+    const Vec3<V> v = cross(axis, point - translation(t));
+    J[c] = simd::fma(k, v.x, J[c]);
+    J[nd + c] = simd::fma(k, v.y, J[nd + c]);
+    J[2 * nd + c] = simd::fma(k, v.z, J[2 * nd + c]);
+    J[3 * nd + c] = simd::fma(k, axis.x, J[3 * nd + c]);
+    J[4 * nd + c] = simd::fma(k, axis.y, J[4 * nd + c]);
+    J[5 * nd + c] = simd::fma(k, axis.z, J[5 * nd + c]);
+  } else if (bb.type == JointType::Prismatic) {
+    J[c] = simd::fma(k, axis.x, J[c]);
+    J[nd + c] = simd::fma(k, axis.y, J[nd + c]);
+    J[2 * nd + c] = simd::fma(k, axis.z, J[2 * nd + c]);
+  }
+}
+
 /// Geometric Jacobian (rows: linear velocity xyz, angular velocity xyz; world frame) of a
 /// point fixed to a body, given in world coordinates. J is row-major 6 x dof.
 template <class V>
@@ -399,26 +420,7 @@ void point_jacobian(const Model& m, const KinematicsData<V>& d, int body, const 
   const int nd = m.dof_count();
   for (int i = 0; i < 6 * nd; ++i) J[i] = V(0);
   if (body < 0) return;
-  for (int b : m.bodies[body].chain) {
-    const Body& bb = m.bodies[b];
-    const Transform<V>& t = d.body_pose[b];
-    const Vec3<V> axis = column(t, 2);
-    const V k = lift<V>(bb.multiplier);
-    const int c = bb.dof;
-    if (bb.type == JointType::Revolute) {
-      const Vec3<V> v = cross(axis, point - translation(t));
-      J[c] = simd::fma(k, v.x, J[c]);
-      J[nd + c] = simd::fma(k, v.y, J[nd + c]);
-      J[2 * nd + c] = simd::fma(k, v.z, J[2 * nd + c]);
-      J[3 * nd + c] = simd::fma(k, axis.x, J[3 * nd + c]);
-      J[4 * nd + c] = simd::fma(k, axis.y, J[4 * nd + c]);
-      J[5 * nd + c] = simd::fma(k, axis.z, J[5 * nd + c]);
-    } else if (bb.type == JointType::Prismatic) {
-      J[c] = simd::fma(k, axis.x, J[c]);
-      J[nd + c] = simd::fma(k, axis.y, J[nd + c]);
-      J[2 * nd + c] = simd::fma(k, axis.z, J[2 * nd + c]);
-    }
-  }
+  for (int b : m.bodies[body].chain) add_joint_column(m.bodies[b], d.body_pose[b], point, nd, m.bodies[b].dof, J);
 }
 
 /// Geometric Jacobian of a frame's origin (6 x dof, row-major).

@@ -680,18 +680,7 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
       return simd::any(acc) && kill(acc);
     };
     auto dispatch = [&](const collision::PackedObstacle& o, const PackedLink& L, const M& hb) {
-      switch (o.kind) {
-        case ShapeKind::Sphere:
-          return spheres_vs.template operator()<ShapeKind::Sphere, false>(o, L, hb);
-        case ShapeKind::Capsule:
-          return spheres_vs.template operator()<ShapeKind::Capsule, false>(o, L, hb);
-        case ShapeKind::Cylinder:
-          return spheres_vs.template operator()<ShapeKind::Cylinder, false>(o, L, hb);
-        case ShapeKind::Cuboid:
-          return o.aligned ? spheres_vs.template operator()<ShapeKind::Cuboid, true>(o, L, hb)
-                           : spheres_vs.template operator()<ShapeKind::Cuboid, false>(o, L, hb);
-      }
-      return false;
+      return collision::with_kind(o, [&]<ShapeKind K, bool A>() { return spheres_vs.template operator()<K, A>(o, L, hb); });
     };
     for (int l : R.env_order) {
       const PackedLink& L = R.links[l];

@@ -229,7 +229,7 @@ namespace vcmp {
 namespace {
 
 // The InnerLM step sums J J^T and J^T b over each constraint's columns only
-// (detail::constraint_columns); every other column of the double-precision Jacobian must be zero,
+// (Constraint::cols); every other column of the double-precision Jacobian must be zero,
 // and on Digit the hands and rods use few columns (the shared base/torso prefix cancels).
 TEST(Projection, ConstraintColumnsCoverTheJacobian) {
   for (int which = 0; which < 4; ++which) {
@@ -242,7 +242,7 @@ TEST(Projection, ConstraintColumnsCoverTheJacobian) {
       evaluate_reference(set, q, value, residual, &J);
       int row = 0;
       for (const Constraint& c : set.constraints()) {
-        const std::vector<int> cols = detail::constraint_columns(set, c);
+        const std::vector<int> cols = c.cols;
         std::vector<bool> used(nd, false);
         for (int col : cols) used[col] = true;
         for (int r = 0; r < c.rows; ++r)
@@ -254,8 +254,7 @@ TEST(Projection, ConstraintColumnsCoverTheJacobian) {
   }
   const ConstraintSet& digit = *problem(3).set;
   for (const Constraint& c : digit.constraints())
-    if (c.type == ConstraintType::Distance || c.base_frame >= 0)
-      EXPECT_LT(static_cast<int>(detail::constraint_columns(digit, c).size()), digit.dof() / 3) << c.name;
+    if (c.type == ConstraintType::Distance || c.base_frame >= 0) EXPECT_LT(static_cast<int>(c.cols.size()), digit.dof() / 3) << c.name;
 }
 
 }  // namespace

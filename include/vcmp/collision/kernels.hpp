@@ -61,20 +61,26 @@ inline V core_distance2(const PackedObstacle& o, const V& x, const V& y, const V
   }
 }
 
+/// Calls f.template operator()<Kind, Aligned>() for the obstacle's kind (run-time kind -> template).
+template <class F>
+inline decltype(auto) with_kind(const PackedObstacle& o, F&& f) {
+  switch (o.kind) {
+    case ShapeKind::Sphere:
+      return f.template operator()<ShapeKind::Sphere, false>();
+    case ShapeKind::Capsule:
+      return f.template operator()<ShapeKind::Capsule, false>();
+    case ShapeKind::Cylinder:
+      return f.template operator()<ShapeKind::Cylinder, false>();
+    case ShapeKind::Cuboid:
+      break;
+  }
+  return o.aligned ? f.template operator()<ShapeKind::Cuboid, true>() : f.template operator()<ShapeKind::Cuboid, false>();
+}
+
 /// Squared distance from lane points to the obstacle's core (0 inside the core).
 template <class V>
 inline V core_distance2(const PackedObstacle& o, const V& x, const V& y, const V& z) {
-  switch (o.kind) {
-    case ShapeKind::Sphere:
-      return core_distance2<ShapeKind::Sphere, false>(o, x, y, z);
-    case ShapeKind::Capsule:
-      return core_distance2<ShapeKind::Capsule, false>(o, x, y, z);
-    case ShapeKind::Cylinder:
-      return core_distance2<ShapeKind::Cylinder, false>(o, x, y, z);
-    case ShapeKind::Cuboid:
-      return o.aligned ? core_distance2<ShapeKind::Cuboid, true>(o, x, y, z) : core_distance2<ShapeKind::Cuboid, false>(o, x, y, z);
-  }
-  return V(0.0f);
+  return with_kind(o, [&]<ShapeKind K, bool Aligned>() { return core_distance2<K, Aligned>(o, x, y, z); });
 }
 
 /// Lanes where the ball (centre x, y, z; radius r) overlaps the obstacle (distance < 0).

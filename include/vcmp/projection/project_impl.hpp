@@ -20,18 +20,6 @@ S inward(double limit, bool upper) {
   return v;
 }
 
-/// Columns (dofs) constraint c's Jacobian can have non-zero (Constraint::cols): the dofs of the
-/// bodies on its frame's chain, or, for a relative pose or a distance, on either chain but not both
-/// (the shared prefix moves both frames rigidly and cancels). All dofs for CoM and user constraints.
-inline std::vector<int> constraint_columns(const ConstraintSet& set, const Constraint& c) {
-  (void)set;
-  return c.cols;
-}
-
-}  // namespace detail
-
-namespace detail {
-
 /// The row order and the symbolic Cholesky factor of the stacked J J^T (ProjectionScratch::chol).
 template <class V>
 void sparse_cholesky_program(const ConstraintSet& set, ProjectionScratch<V>& s) {
@@ -161,7 +149,7 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   union_bodies.assign(u.begin(), u.end());
   lane_residual.assign(simd::width<V>, 0.0);
   const std::size_t m = set.size();
-  for (const auto& c : set.constraints()) cols.push_back(detail::constraint_columns(set, c));
+  for (const auto& c : set.constraints()) cols.push_back(c.cols);
   pair_cols.resize(m * m);
   for (std::size_t a = 0; a < m; ++a)
     for (std::size_t b = 0; b < m; ++b)

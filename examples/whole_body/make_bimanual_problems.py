@@ -52,8 +52,11 @@ def problem(a, b):
             "lower": [-0.001] * 6,
             "upper": [0.001] * 6,
         }],
-        # edge_attempts 4: bimanual two-stage CPU time per task -18% (30 seeds x 3 tasks, 3 interleaved runs)
-        "planner": {"range": 1.0, "resolution": 0.05, "max_iterations": 20000, "time_limit": 10.0, "edge_attempts": 4},
+        # edge_attempts 4: bimanual two-stage CPU time per task -18% (30 seeds x 3 tasks, 3 interleaved runs).
+        # range 0.9, perturbation 0.45, candidate_iterations 3 (tools/whole_body_sweep.py, docs/whole_body.md):
+        # planning CPU time per task 0.50-0.63x of range 1.0 / 0.3 / 1 (100 seeds), iterations 58-86 -> 18-26.
+        "planner": {"range": 0.9, "resolution": 0.05, "max_iterations": 20000, "time_limit": 10.0, "edge_attempts": 4,
+                    "perturbation": 0.45, "candidate_iterations": 3},
     }
 
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -80,6 +81,33 @@ TEST_P(Bimanual, PlansAndEveryPointIsValid) {
 
 INSTANTIATE_TEST_SUITE_P(Shelf, Bimanual, ::testing::Values("top_to_middle", "middle_to_bottom", "bottom_to_top"));
 
+// The tuned bimanual settings (range 0.9, perturbation 0.45, candidate_iterations 3; tools/whole_body_sweep.py)
+// need far fewer planner iterations than the previous ones (range 1.0, perturbation 0.3, candidate_iterations 1):
+// 100 seeds per task measured 0.30-0.36x. Iterations are deterministic per seed (no timing), and every plan with
+// the file's settings is re-checked.
+TEST_P(Bimanual, TunedSettingsNeedFewerIterations) {
+  const std::string file = kDir + "bimanual_" + GetParam() + ".json";
+  const Problem tuned = load_problem(file);
+  EXPECT_DOUBLE_EQ(tuned.settings.range, 0.9);
+  EXPECT_DOUBLE_EQ(tuned.settings.perturbation, 0.45);
+  EXPECT_EQ(tuned.settings.candidate_iterations, 3);
+  const Problem old = load_problem(file, {"range=1.0", "perturbation=0.3", "candidate_iterations=1"});
+  long it_tuned = 0, it_old = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    for (const Problem* p : {&tuned, &old}) {
+      auto s = p->settings;
+      s.seed = seed;
+      planning::Planner<simd::Default> planner(p->space(), s);
+      const auto r = planner.plan(p->start, p->goal);
+      ASSERT_TRUE(r.solved()) << "seed " << seed << ": " << r.reason;
+      (p == &tuned ? it_tuned : it_old) += r.iterations;
+      if (p == &tuned) expect_valid(*p, r);
+    }
+  }
+  EXPECT_LT(it_tuned, 0.7 * it_old) << "tuned " << it_tuned << ", old " << it_old;
+  std::cout << GetParam() << ": iterations over seeds 1-8, tuned " << it_tuned << ", old " << it_old << "\n";
+}
+
 TEST(BimanualRobot, SecondBaseIs0765AlongY) {
   const Model m = load_robot("bimanual_iiwa14");
   KinematicsData<double> kd(m);
@@ -118,6 +146,25 @@ TEST(Digit, SegmentPlansAndIsQuasiStatic) {
     EXPECT_EQ(q.relative.present, std::string(name) == "digit_top_to_bottom.json");
     // CoM margin computed independently: the CoM of every waypoint is inside the polygon.
     EXPECT_GE(q.com_margin.value, -p.projection.check_tolerance) << name;
+  }
+}
+
+// Every Digit segment of the humanoid sequence plans with the file's settings (range 1.0, perturbation 0.2) on
+// several seeds, and both paths pass the quasi-static check.
+TEST(Digit, EverySegmentPlansOnSeveralSeeds) {
+  for (const char* name :
+       {"digit_standing_to_top.json", "digit_top_to_bottom.json", "digit_bottom_to_middle.json", "digit_middle_to_top.json"}) {
+    const Problem p = load_problem(kDir + name);
+    EXPECT_DOUBLE_EQ(p.settings.range, 1.0) << name;
+    EXPECT_DOUBLE_EQ(p.settings.perturbation, 0.2) << name;
+    for (std::uint64_t seed = 2; seed <= 4; ++seed) {
+      auto s = p.settings;
+      s.seed = seed;
+      planning::Planner<simd::Default> planner(p.space(), s);
+      const auto r = planner.plan(p.start, p.goal);
+      SCOPED_TRACE(std::string(name) + " seed " + std::to_string(seed));
+      expect_valid(p, r);
+    }
   }
 }
 

@@ -104,10 +104,12 @@ void ConstraintSet::push(Constraint c) {
     std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(c.chain_a));
     std::set_difference(b.begin(), b.end(), a.begin(), a.end(), std::back_inserter(c.chain_b));
     std::set<int> dofs;
+    std::size_t moving = 0;
     for (const auto* ch : {&c.chain_a, &c.chain_b})
       for (int body : *ch)
-        if (m->bodies[body].dof >= 0) dofs.insert(m->bodies[body].dof);
+        if (m->bodies[body].dof >= 0) dofs.insert(m->bodies[body].dof), ++moving;
     cols.assign(dofs.begin(), dofs.end());
+    c.distinct_dofs = dofs.size() == moving;
   }
   c.cols = cols;
   c.other_cols.clear();

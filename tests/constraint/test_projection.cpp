@@ -359,6 +359,97 @@ TEST(Projection, ResidualOnlyAndDirtyBuffer) {
   residual_only_and_dirty_buffer<simd::Default>();
 }
 
+// evaluate_residual of every constraint, then evaluate_jacobian of every constraint (the stacked
+// projection's order: each Jacobian comes from its own constraint's cached residual values), and
+// the interleaved order (cyclic), give exactly evaluate()'s residual and Jacobian, on dirty and
+// clean buffers; a user constraint is evaluated again by its functor.
+template <class V>
+void split_evaluation_equals_evaluate() {
+  for (int which = 0; which < 5; ++which) {
+    ConstraintSet set = which < 4 ? *problem(which).set : *problem(2).set;
+    if (which == 4)  // a user constraint beside the relative pose: q0 + q8 in [-0.1, 0.1]
+      set.add_user("sum", 1,
+                   []<class W>(const W* q, W* v, W* J) {
+                     v[0] = q[0] + q[8];
+                     J[0] = W(1);
+                     J[8] = W(1);
+                   },
+                   {-0.1}, {0.1});
+    const auto& p = problem(which < 4 ? which : 2);
+    const int n = set.dof(), k = set.rows();
+    EvalScratch<V> ref(set), split(set);
+    const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 31 + which);
+    const auto q = testing::pack<V>(seeds, 0);
+    forward_kinematics(*set.model(), q.data(), *ref.kin);
+    forward_kinematics(*set.model(), q.data(), *split.kin);
+    std::vector<V> e1(k), J1(static_cast<std::size_t>(k) * n, V(0));
+    int row = 0;
+    for (const Constraint& c : set.constraints()) {
+      evaluate(set, c, q.data(), ref, e1.data() + row, J1.data() + static_cast<std::size_t>(row) * n);
+      row += c.rows;
+    }
+    auto expect_equal = [&](const std::vector<V>& a, const std::vector<V>& b, const char* what) {
+      for (std::size_t i = 0; i < a.size(); ++i)
+        for (int l = 0; l < simd::width<V>; ++l) ASSERT_EQ(simd::lane(a[i], l), simd::lane(b[i], l)) << p.name << " " << what << " " << i;
+    };
+    for (int interleaved = 0; interleaved < 2; ++interleaved)
+      for (int clean = 0; clean < 2; ++clean) {
+        std::vector<V> e2(k, V(simd::Scalar<V>(5))), J2(static_cast<std::size_t>(k) * n, V(simd::Scalar<V>(clean ? 0 : 7)));
+        row = 0;
+        for (std::size_t ci = 0; ci < set.size(); ++ci) {
+          evaluate_residual(set, ci, q.data(), split, e2.data() + row);
+          if (interleaved) evaluate_jacobian(set, ci, q.data(), split, J2.data() + static_cast<std::size_t>(row) * n, clean != 0);
+          row += set[ci].rows;
+        }
+        row = 0;
+        for (std::size_t ci = 0; !interleaved && ci < set.size(); ++ci) {
+          evaluate_jacobian(set, ci, q.data(), split, J2.data() + static_cast<std::size_t>(row) * n, clean != 0);
+          row += set[ci].rows;
+        }
+        expect_equal(e1, e2, "residual");
+        expect_equal(J1, J2, "jacobian");
+      }
+  }
+}
+// The pose Jacobian written column by column (Constraint::distinct_dofs) equals the one built in
+// the two 6 x dof chain buffers, on the relative poses and the feet of the bimanual and Digit stacks.
+template <class V>
+void direct_pose_columns_equal_buffered() {
+  for (int which : {0, 2, 3}) {
+    const auto& p = problem(which);
+    const ConstraintSet& set = *p.set;
+    const int n = set.dof();
+    EvalScratch<V> s(set);
+    const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 61 + which);
+    const auto q = testing::pack<V>(seeds, 0);
+    forward_kinematics(*set.model(), q.data(), *s.kin);
+    int tested = 0;
+    for (const Constraint& c : set.constraints()) {
+      if (c.type != ConstraintType::Pose) continue;
+      ASSERT_TRUE(c.distinct_dofs) << p.name << " " << c.name;
+      Constraint buffered = c;
+      buffered.distinct_dofs = false;
+      std::vector<V> e1(c.rows), e2(c.rows), J1(c.rows * n, V(0)), J2(c.rows * n, V(0));
+      evaluate(set, c, q.data(), s, e1.data(), J1.data());
+      evaluate(set, buffered, q.data(), s, e2.data(), J2.data());
+      for (std::size_t i = 0; i < J1.size(); ++i)
+        for (int l = 0; l < simd::width<V>; ++l)
+          ASSERT_EQ(simd::lane(J1[i], l), simd::lane(J2[i], l)) << p.name << " " << c.name << " " << i;
+      ++tested;
+    }
+    EXPECT_GT(tested, 0) << p.name;
+  }
+}
+TEST(Projection, DirectPoseColumnsEqualBuffered) {
+  direct_pose_columns_equal_buffered<double>();
+  direct_pose_columns_equal_buffered<simd::Default>();
+}
+
+TEST(Projection, SplitEvaluationEqualsEvaluate) {
+  split_evaluation_equals_evaluate<double>();
+  split_evaluation_equals_evaluate<simd::Default>();
+}
+
 // The stacked step's sparse Cholesky (structural non-zeros of the factor only) gives exactly the
 // dense factorization's step, in float lanes, on the Digit stack; and the structure is sparse there.
 TEST(Projection, SparseStackedStepEqualsDenseStep) {

@@ -76,6 +76,9 @@ struct Constraint {
   // chain_a / chain_b are the moving bodies of `frame`'s / the other frame's chain that are not on
   // both chains (root first).
   std::vector<int> cols, other_cols, chain_a, chain_b;
+  // Every moving body of chain_a and chain_b drives its own dof (no mimic joint shares one): each
+  // column of the Jacobian comes from one body.
+  bool distinct_dofs = false;
 };
 
 class ConstraintSet {

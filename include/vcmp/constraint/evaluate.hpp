@@ -11,34 +11,55 @@
 
 namespace vcmp {
 
+/// What a constraint's residual evaluation leaves for its Jacobian (evaluate_residual, then
+/// evaluate_jacobian at the same q): the raw values and the intermediate quantities of its kind.
+template <class V>
+struct EvalCache {
+  std::array<V, 6> f;      // raw values (rows; the hinge of the Jacobian reads them)
+  Vec3<V> a, b, d;         // pose: origins of H and G, H - G; distance: the two points, their difference
+  std::array<V, 9> M;      // pose: world vectors -> error frame
+  Vec3<V> phi;             // pose: log of the error rotation
+  V theta, len;            // pose: |phi|; distance: the length
+  V on, interior, ux, uy;  // CoM: outside the polygon (1/0), on an edge's interior (1/0), that edge's direction
+};
+
 /// Per-thread memory for evaluating the constraints of one set.
 template <class V>
 struct EvalScratch {
   std::optional<KinematicsData<V>> kin;
   std::vector<V> ja, jb, value, juser;
+  std::vector<EvalCache<V>> cache;  // per constraint of the set (evaluate_residual -> evaluate_jacobian)
   explicit EvalScratch(const ConstraintSet& set) {
     const int nd = set.dof();
     if (set.model()) kin.emplace(*set.model());
     ja.assign(6 * nd, V(0));
     jb.assign(6 * nd, V(0));
     value.assign(std::max(set.max_rows(), 6), V(0));
+    cache.resize(set.size());
   }
 };
 
 namespace detail {
 
-/// e = f - clamp(f, lower, upper); with J, rows strictly inside their bounds get a zero Jacobian
-/// (only c.cols are touched: the other columns are zero).
+/// e = f - clamp(f, lower, upper).
 template <class V>
-void apply_bounds(const Constraint& c, int nd, const V* f, V* e, V* J) {
+void hinge_residual(const Constraint& c, const V* f, V* e) {
   for (int r = 0; r < c.rows; ++r) {
     const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
     e[r] = f[r] - simd::clamp(f[r], lo, hi);
-    if (J && c.lower[r] < c.upper[r]) {
-      const auto inside = so3::mask_and<V>(f[r] >= lo, f[r] <= hi);
-      V* row = J + r * nd;
-      for (int j : c.cols) row[j] = simd::select(inside, V(0), row[j]);
-    }
+  }
+}
+
+/// Rows strictly inside their bounds get a zero Jacobian (only c.cols are touched: the other
+/// columns are zero).
+template <class V>
+void hinge_jacobian(const Constraint& c, int nd, const V* f, V* J) {
+  for (int r = 0; r < c.rows; ++r) {
+    if (!(c.lower[r] < c.upper[r])) continue;
+    const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
+    const auto inside = so3::mask_and<V>(f[r] >= lo, f[r] <= hi);
+    V* row = J + r * nd;
+    for (int j : c.cols) row[j] = simd::select(inside, V(0), row[j]);
   }
 }
 
@@ -58,45 +79,123 @@ void zero_columns(V* J, int rows, int nd, const std::vector<int>& cols) {
     for (int col : cols) J[r * nd + col] = V(0);
 }
 
+inline bool is_identity(const Transformd& t) {
+  const Transformd id = Transformd::identity();
+  return t.r == id.r && t.p == id.p;
+}
+
+/// frame_pose(frame) * offset, skipping products with identities (frame on its body's origin,
+/// no offset): a product with the identity returns its other factor, so the values are the same.
 template <class V>
-void pose_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* J) {
-  using S = simd::Scalar<V>;
-  const int nd = m.dof_count();
-  const KinematicsData<V>& kin = *s.kin;
-  const Transform<V> H = compose(frame_pose(m, kin, c.frame), lift<V>(c.offset));
+Transform<V> frame_pose_times(const Model& m, const KinematicsData<V>& kin, int frame, const Transformd& offset) {
+  const Frame& f = m.frames[frame];
+  Transform<V> t = is_identity(f.offset) ? kin.body_pose[f.body] : compose(kin.body_pose[f.body], lift<V>(f.offset));
+  if (!is_identity(offset)) t = compose(t, lift<V>(offset));
+  return t;
+}
+
+template <class V>
+void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, EvalCache<V>& k) {
+  const Transform<V> H = frame_pose_times(m, kin, c.frame, c.offset);
   const Transform<V> T = lift<V>(c.target);
   Transform<V> rel = H;  // pose of H in the base frame
   Vec3<V> d{V(0), V(0), V(0)};
-  const bool relative = c.base_frame >= 0;
-  std::array<V, 9> M;  // R_T^T R_G^T: world vectors -> error frame
-  if (relative) {
-    const Transform<V> G = frame_pose(m, kin, c.base_frame);
-    if (J) {
-      zero_columns(s.ja.data(), 6, nd, c.cols);
-      chain_point_jacobian(m, kin, c.chain_b, translation(G), s.ja.data());
-    }
+  if (c.base_frame >= 0) {
+    const Transform<V> G = frame_pose_times(m, kin, c.base_frame, Transformd::identity());
+    k.b = translation(G);
     rel = compose(inverse(G), H);
     d = translation(H) - translation(G);
     const Transform<V> Mt = compose(G, T);
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) M[3 * i + j] = Mt.r[3 * j + i];
+      for (int j = 0; j < 3; ++j) k.M[3 * i + j] = Mt.r[3 * j + i];
   } else {
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) M[3 * i + j] = T.r[3 * j + i];
+      for (int j = 0; j < 3; ++j) k.M[3 * i + j] = T.r[3 * j + i];
   }
   const Transform<V> E = compose(inverse(T), rel);
-  V theta;
-  const Vec3<V> phi = so3::log(E.r, &theta);
-  f[0] = E.p[0];
-  f[1] = E.p[1];
-  f[2] = E.p[2];
-  f[3] = phi.x;
-  f[4] = phi.y;
-  f[5] = phi.z;
-  if (!J) return;
+  k.phi = so3::log(E.r, &k.theta);
+  k.a = translation(H);
+  k.d = d;
+  k.f[0] = E.p[0];
+  k.f[1] = E.p[1];
+  k.f[2] = E.p[2];
+  k.f[3] = k.phi.x;
+  k.f[4] = k.phi.y;
+  k.f[5] = k.phi.z;
+}
+
+/// One joint's geometric Jacobian column for a point (world coordinates): linear l, angular w;
+/// the values add_joint_column adds to a zeroed column.
+template <class V>
+VCMP_INLINE void joint_column(const Body& bb, const Transform<V>& t, const Vec3<V>& point, Vec3<V>& l, Vec3<V>& w) {
+  const Vec3<V> axis = column(t, 2);
+  const V k = lift<V>(bb.multiplier);
+  const V zero = V(0);
+  if (bb.type == JointType::Revolute) {
+    const Vec3<V> v = cross(axis, point - translation(t));
+    l = {simd::fma(k, v.x, zero), simd::fma(k, v.y, zero), simd::fma(k, v.z, zero)};
+    w = {simd::fma(k, axis.x, zero), simd::fma(k, axis.y, zero), simd::fma(k, axis.z, zero)};
+  } else if (bb.type == JointType::Prismatic) {
+    l = {simd::fma(k, axis.x, zero), simd::fma(k, axis.y, zero), simd::fma(k, axis.z, zero)};
+    w = {zero, zero, zero};
+  } else {
+    l = w = {zero, zero, zero};
+  }
+}
+
+/// J column col of a pose constraint from the frame's linear / angular velocity (error frame: M, N).
+template <class V>
+VCMP_INLINE void pose_column(const std::array<V, 9>& M, const std::array<V, 9>& N, const Vec3<V>& l, const Vec3<V>& w, int nd, int col,
+                             V* J) {
+  for (int i = 0; i < 3; ++i) {
+    J[i * nd + col] = simd::fma(M[3 * i], l.x, simd::fma(M[3 * i + 1], l.y, M[3 * i + 2] * l.z));
+    J[(3 + i) * nd + col] = simd::fma(N[3 * i], w.x, simd::fma(N[3 * i + 1], w.y, N[3 * i + 2] * w.z));
+  }
+}
+
+template <class V>
+void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const EvalCache<V>& k, V* J) {
+  const int nd = m.dof_count();
+  const KinematicsData<V>& kin = *s.kin;
+  const bool relative = c.base_frame >= 0;
+  if (c.distinct_dofs) {
+    // Each column comes from one body of one chain: written directly, no 6 x nd buffers. The
+    // arithmetic is the buffered one's with the other chain's (zero) terms left out.
+    const std::array<V, 9>& M = k.M;
+    const Vec3<V>& d = k.d;
+    const std::array<V, 9> L = so3::left_jacobian_inverse(k.phi, k.theta);
+    std::array<V, 9> N;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) N[3 * i + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
+    Vec3<V> l, w;
+    for (int b : c.chain_a) {
+      const Body& bb = m.bodies[b];
+      if (bb.dof < 0) continue;
+      joint_column(bb, kin.body_pose[b], k.a, l, w);
+      pose_column(M, N, l, w, nd, bb.dof, J);
+    }
+    const V zero = V(0);
+    for (int b : c.chain_b) {  // the base frame's joints: -v_G + d x w_G, -w_G
+      const Body& bb = m.bodies[b];
+      if (bb.dof < 0) continue;
+      Vec3<V> g, gw;
+      joint_column(bb, kin.body_pose[b], k.b, g, gw);
+      l = {zero - g.x + simd::fnma(d.z, gw.y, d.y * gw.z), zero - g.y + simd::fnma(d.x, gw.z, d.z * gw.x),
+           zero - g.z + simd::fnma(d.y, gw.x, d.x * gw.y)};
+      w = {zero - gw.x, zero - gw.y, zero - gw.z};
+      pose_column(M, N, l, w, nd, bb.dof, J);
+    }
+    return;
+  }
+  if (relative) {
+    zero_columns(s.ja.data(), 6, nd, c.cols);
+    chain_point_jacobian(m, kin, c.chain_b, k.b, s.ja.data());
+  }
   zero_columns(s.jb.data(), 6, nd, c.cols);
-  chain_point_jacobian(m, kin, c.chain_a, translation(H), s.jb.data());
-  const std::array<V, 9> L = so3::left_jacobian_inverse(phi, theta);
+  chain_point_jacobian(m, kin, c.chain_a, k.a, s.jb.data());
+  const std::array<V, 9>& M = k.M;
+  const Vec3<V>& d = k.d;
+  const std::array<V, 9> L = so3::left_jacobian_inverse(k.phi, k.theta);
   std::array<V, 9> N;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) N[3 * i + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
@@ -120,14 +219,12 @@ void pose_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V*
       J[(3 + i) * nd + col] = simd::fma(N[3 * i], ax, simd::fma(N[3 * i + 1], ay, N[3 * i + 2] * az));
     }
   }
-  (void)S(0);
 }
 
 template <class V>
-void com_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* J) {
+void com_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, EvalCache<V>& k) {
   using S = simd::Scalar<V>;
-  const int nd = m.dof_count();
-  const Vec3<V> cm = centre_of_mass(m, *s.kin);
+  const Vec3<V> cm = centre_of_mass(m, kin);
   const int n = static_cast<int>(c.polygon.size());
   V best = V(S(1e30)), px = V(0), py = V(0), ux = V(0), uy = V(0), interior = V(0);
   auto outside = simd::mask_false<V>();
@@ -150,12 +247,21 @@ void com_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* 
     uy = simd::select(closer, lift<V>(ey / len), uy);
     interior = simd::select(closer, simd::select(so3::mask_and<V>(t > V(0), t < V(S(1))), V(S(1)), V(0)), interior);
   }
-  f[0] = simd::select(outside, cm.x - px, V(0));
-  f[1] = simd::select(outside, cm.y - py, V(0));
-  if (!J) return;
+  k.f[0] = simd::select(outside, cm.x - px, V(0));
+  k.f[1] = simd::select(outside, cm.y - py, V(0));
+  k.on = simd::select(outside, V(S(1)), V(0));
+  k.interior = interior;
+  k.ux = ux;
+  k.uy = uy;
+}
+
+template <class V>
+void com_jacobian_rows(const Model& m, EvalScratch<V>& s, const EvalCache<V>& k, V* J) {
+  using S = simd::Scalar<V>;
+  const int nd = m.dof_count();
   com_jacobian(m, *s.kin, s.ja.data());
   // d(c - p)/dc = I - u u^T on an edge's interior, I at a vertex, 0 inside.
-  const V on = simd::select(outside, V(S(1)), V(0));
+  const V on = k.on, interior = k.interior, ux = k.ux, uy = k.uy;
   const V a00 = on * (V(S(1)) - interior * ux * ux), a01 = -on * interior * ux * uy, a11 = on * (V(S(1)) - interior * uy * uy);
   const V* jc = s.ja.data();
   for (int col = 0; col < nd; ++col) {
@@ -165,25 +271,68 @@ void com_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* 
 }
 
 template <class V>
-void distance_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f, V* J) {
+void distance_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, EvalCache<V>& k) {
+  k.a = apply(frame_pose_times(m, kin, c.frame, Transformd::identity()), lift<V>(c.point));
+  k.b = apply(frame_pose_times(m, kin, c.frame_b, Transformd::identity()), lift<V>(c.point_b));
+  k.d = k.a - k.b;
+  k.len = simd::sqrt(squared_norm(k.d));
+  k.f[0] = k.len;
+}
+
+template <class V>
+void distance_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const EvalCache<V>& k, V* J) {
   using S = simd::Scalar<V>;
   const int nd = m.dof_count();
-  const Vec3<V> pa = apply(frame_pose(m, *s.kin, c.frame), lift<V>(c.point));
-  const Vec3<V> pb = apply(frame_pose(m, *s.kin, c.frame_b), lift<V>(c.point_b));
-  const Vec3<V> d = pa - pb;
-  const V len = simd::sqrt(squared_norm(d));
-  f[0] = len;
-  if (!J) return;
   zero_columns(s.ja.data(), 6, nd, c.cols);
   zero_columns(s.jb.data(), 6, nd, c.cols);
-  chain_point_jacobian(m, *s.kin, c.chain_a, pa, s.ja.data());
-  chain_point_jacobian(m, *s.kin, c.chain_b, pb, s.jb.data());
-  const V inv = V(S(1)) / simd::max(len, V(S(1e-12)));
-  const V ux = d.x * inv, uy = d.y * inv, uz = d.z * inv;
+  chain_point_jacobian(m, *s.kin, c.chain_a, k.a, s.ja.data());
+  chain_point_jacobian(m, *s.kin, c.chain_b, k.b, s.jb.data());
+  const V inv = V(S(1)) / simd::max(k.len, V(S(1e-12)));
+  const V ux = k.d.x * inv, uy = k.d.y * inv, uz = k.d.z * inv;
   const V* ja = s.ja.data();
   const V* jb = s.jb.data();
   for (int col : c.cols)
     J[col] = simd::fma(ux, ja[col] - jb[col], simd::fma(uy, ja[nd + col] - jb[nd + col], uz * (ja[2 * nd + col] - jb[2 * nd + col])));
+}
+
+/// Raw values of a robot constraint c into f and k.f, and what its Jacobian needs into k.
+template <class V>
+void residual_values(const ConstraintSet& set, const Constraint& c, EvalScratch<V>& s, EvalCache<V>& k, V* f) {
+  switch (c.type) {
+    case ConstraintType::Pose:
+      pose_residual(*set.model(), c, *s.kin, k);
+      break;
+    case ConstraintType::ComPolygon:
+      com_residual(*set.model(), c, *s.kin, k);
+      break;
+    case ConstraintType::Distance:
+      distance_residual(*set.model(), c, *s.kin, k);
+      break;
+    case ConstraintType::User:
+      return;  // not cached: evaluate() and evaluate_jacobian() call the functor
+  }
+  for (int r = 0; r < c.rows; ++r) f[r] = k.f[r];
+}
+
+/// J of c (the other columns zeroed unless `clean`) from what residual_values left in k.
+template <class V>
+void jacobian_rows(const ConstraintSet& set, const Constraint& c, EvalScratch<V>& s, const EvalCache<V>& k, V* J, bool clean) {
+  const int nd = set.dof();
+  if (!clean) zero_columns(J, c.rows, nd, c.other_cols);
+  switch (c.type) {
+    case ConstraintType::Pose:
+      pose_jacobian(*set.model(), c, s, k, J);
+      break;
+    case ConstraintType::ComPolygon:
+      com_jacobian_rows(*set.model(), s, k, J);
+      break;
+    case ConstraintType::Distance:
+      distance_jacobian(*set.model(), c, s, k, J);
+      break;
+    case ConstraintType::User:
+      break;
+  }
+  hinge_jacobian(c, nd, k.f.data(), J);
 }
 
 }  // namespace detail
@@ -195,32 +344,50 @@ void distance_value(const Model& m, const Constraint& c, EvalScratch<V>& s, V* f
 template <class V>
 void evaluate(const ConstraintSet& set, const Constraint& c, const V* q, EvalScratch<V>& s, V* e, V* J, bool clean = false) {
   const int nd = set.dof();
-  if (J && c.type == ConstraintType::User)
-    for (int i = 0; i < c.rows * nd; ++i) J[i] = V(0);
-  else if (J && !clean)
-    detail::zero_columns(J, c.rows, nd, c.other_cols);
   V* f = s.value.data();
-  switch (c.type) {
-    case ConstraintType::Pose:
-      detail::pose_value(*set.model(), c, s, f, J);
-      break;
-    case ConstraintType::ComPolygon:
-      detail::com_value(*set.model(), c, s, f, J);
-      break;
-    case ConstraintType::Distance:
-      detail::distance_value(*set.model(), c, s, f, J);
-      break;
-    case ConstraintType::User:
-      if (J) {
-        c.user->get<V>()(q, f, J);
-      } else {  // the functor always fills a Jacobian
-        s.juser.resize(static_cast<std::size_t>(c.rows) * nd);
-        for (auto& x : s.juser) x = V(0);
-        c.user->get<V>()(q, f, s.juser.data());
-      }
-      break;
+  if (c.type == ConstraintType::User) {
+    if (J) {
+      for (int i = 0; i < c.rows * nd; ++i) J[i] = V(0);
+      c.user->get<V>()(q, f, J);
+    } else {  // the functor always fills a Jacobian
+      s.juser.resize(static_cast<std::size_t>(c.rows) * nd);
+      for (auto& x : s.juser) x = V(0);
+      c.user->get<V>()(q, f, s.juser.data());
+    }
+    detail::hinge_residual(c, f, e);
+    if (J) detail::hinge_jacobian(c, nd, f, J);
+    return;
   }
-  detail::apply_bounds(c, nd, f, e, J);
+  EvalCache<V> k;
+  detail::residual_values(set, c, s, k, f);
+  detail::hinge_residual(c, f, e);
+  if (J) detail::jacobian_rows(set, c, s, k, J, clean);
+}
+
+/// Residual e of constraint `ci` of the set at q (the poses of its bodies computed), keeping what
+/// its Jacobian needs in s.cache[ci].
+template <class V>
+void evaluate_residual(const ConstraintSet& set, std::size_t ci, const V* q, EvalScratch<V>& s, V* e) {
+  const Constraint& c = set[ci];
+  if (c.type == ConstraintType::User) return evaluate<V>(set, c, q, s, e, nullptr);
+  V* f = s.value.data();
+  detail::residual_values(set, c, s, s.cache[ci], f);
+  detail::hinge_residual(c, f, e);
+}
+
+/// Jacobian J of constraint `ci` at the q of the last evaluate_residual(ci) with this scratch
+/// (poses unchanged since); equal to evaluate()'s. `clean` as for evaluate().
+template <class V>
+void evaluate_jacobian(const ConstraintSet& set, std::size_t ci, const V* q, EvalScratch<V>& s, V* J, bool clean = false) {
+  const Constraint& c = set[ci];
+  if (c.type == ConstraintType::User) {  // the functor again (it fills values and Jacobian)
+    const int nd = set.dof();
+    V* f = s.value.data();
+    for (int i = 0; i < c.rows * nd; ++i) J[i] = V(0);
+    c.user->get<V>()(q, f, J);
+    return detail::hinge_jacobian(c, nd, f, J);
+  }
+  detail::jacobian_rows(set, c, s, s.cache[ci], J, clean);
 }
 
 }  // namespace vcmp

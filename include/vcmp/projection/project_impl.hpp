@@ -343,12 +343,12 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       for (std::size_t ci = 0; ci < set.size(); ++ci) {
         const Constraint& c = set[ci];
         if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, c.bodies);
-        evaluate<V>(set, c, q, s.eval, s.e.data(), nullptr);  // the residual first: no Jacobian if it holds
+        evaluate_residual(set, ci, q, s.eval, s.e.data());  // the residual first: no Jacobian if it holds
         const V r2 = detail::squared_sum(s.e.data(), c.rows);
         worst = simd::max(worst, r2);
         const M need = so3::mask_and<V>(active, r2 > tol2);
         if (!simd::any(need)) continue;
-        evaluate(set, c, q, s.eval, s.e.data(), s.J.data());
+        evaluate_jacobian(set, ci, q, s.eval, s.J.data());  // from the residual's intermediate values
         detail::projection_step(set, st, ci, ci + 1, n, s.e.data(), s.J.data(), s);
         detail::apply_step(set, st, need, q, s);
         stepped = so3::mask_or<V>(stepped, need);
@@ -361,8 +361,9 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       // once a lane has converged).
       int row = 0;
       M ok = simd::mask_true<V>();
-      for (const Constraint& c : set.constraints()) {
-        evaluate<V>(set, c, q, s.eval, s.e.data() + row, nullptr);
+      for (std::size_t ci = 0; ci < set.size(); ++ci) {
+        const Constraint& c = set[ci];
+        evaluate_residual(set, ci, q, s.eval, s.e.data() + row);
         const V r2 = detail::squared_sum(s.e.data() + row, c.rows);
         worst = simd::max(worst, r2);
         ok = so3::mask_and<V>(ok, r2 <= tol2);
@@ -373,9 +374,9 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       if (mode == ProjectMode::FirstLane && simd::any(converged)) break;
       if (simd::any(active)) {
         row = 0;
-        for (const Constraint& c : set.constraints()) {
-          evaluate(set, c, q, s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n, s.J_clean);
-          row += c.rows;
+        for (std::size_t ci = 0; ci < set.size(); ++ci) {
+          evaluate_jacobian(set, ci, q, s.eval, s.J.data() + static_cast<std::size_t>(row) * n, s.J_clean);
+          row += set[ci].rows;
         }
         s.J_clean = true;  // each constraint keeps its rows: the zero columns stay zero
         detail::projection_step(set, st, 0, set.size(), n, s.e.data(), s.J.data(), s);

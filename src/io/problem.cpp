@@ -161,6 +161,8 @@ std::vector<Settable> settables(Problem& p) {
           {"partial_min_points", Settable::Int, &s.partial_min_points},
           {"edge_attempts", Settable::Int, &s.edge_attempts},
           {"candidate_iterations", Settable::Int, &s.candidate_iterations},
+          {"tangent_steps", Settable::Bool, &s.tangent_steps},
+          {"tangent_perturbation", Settable::Bool, &s.tangent_perturbation},
           {"projection.tolerance", Settable::Real, &o.tolerance},
           {"projection.check_tolerance", Settable::Real, &o.check_tolerance},
           {"projection.max_iterations", Settable::Int, &o.max_iterations},

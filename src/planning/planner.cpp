@@ -216,6 +216,7 @@ void Planner<V>::store_batch(float* pts, int n) const {
 template <class V>
 std::uint32_t Planner<V>::check_valid(const float* pts, int n) {
   load_batch(pts, n);
+  ++st_.validity_batches;
   const std::uint32_t lanes = n >= 32 ? ~0u : ((1u << n) - 1u);
   return simd::bits<V>(space_->valid(batch_.data())) & lanes;
 }
@@ -223,17 +224,23 @@ std::uint32_t Planner<V>::check_valid(const float* pts, int n) {
 template <class V>
 bool Planner<V>::all_valid(const float* pts, int n) {
   load_batch(pts, n);  // lanes past n repeat the last point
+  ++st_.validity_batches;
   return space_->all_valid(batch_.data());
 }
 
 template <class V>
 std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane, int extra) {
   load_batch(pts, n);
+  ++st_.projections;
   const std::uint32_t lanes = n >= 32 ? ~0u : ((1u << n) - 1u);
   std::uint32_t ok = simd::bits<V>(space_->project(batch_.data(), first_lane)) & lanes;
+  st_.projection_iterations += space_->projection_iterations();
   // Space::project leaves converged lanes where they are, so a first-lane call on the same batch
   // runs one more iteration: the other lanes take a step and those that then hold count too.
-  for (int k = 0; first_lane && ok && ok != lanes && k < extra; ++k) ok |= simd::bits<V>(space_->project(batch_.data(), true)) & lanes;
+  for (int k = 0; first_lane && ok && ok != lanes && k < extra; ++k, ++st_.projections) {
+    ok |= simd::bits<V>(space_->project(batch_.data(), true)) & lanes;
+    st_.projection_iterations += space_->projection_iterations();
+  }
   store_batch(pts, n);
   return ok;
 }
@@ -242,6 +249,7 @@ template <class V>
 bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial) {
   out.clear();
   truncated_ = false;
+  ++st_.edges;
   const int n = dof_;
   const double L = dist(a, b);
   const double res = s_.resolution;
@@ -251,7 +259,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   auto lerp = [&](int j, float t) { return std::clamp(a[j] + t * (b[j] - a[j]), lo_[j], hi_[j]); };
   if (!space_->constrained()) {
     const int m = std::max(1, static_cast<int>(std::ceil(L / res - 1e-6)));
-    if (m > s_.max_edge_points) return false;
+    if (m > s_.max_edge_points) return ++st_.edge_fail_size, false;
     const int checked = project_end ? m : m - 1;  // points 1..checked need a validity check
     out.resize(static_cast<std::size_t>(m) * n);
     for (int i = 1; i <= m; ++i) {
@@ -265,7 +273,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
       int k = 0;
       for (int i = r; i < checked; i += stride, ++k)
         std::copy_n(out.data() + static_cast<std::size_t>(i) * n, n, pts_.data() + static_cast<std::size_t>(k) * n);
-      if (k && !all_valid(pts_.data(), k)) return false;
+      if (k && !all_valid(pts_.data(), k)) return ++st_.edge_fail_collision, false;
     }
     return true;
   }
@@ -286,20 +294,21 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   if (!project_end) pts_.insert(pts_.end(), b, b + n);
   float* p1 = pts_.data() + n;
   const std::uint32_t conv = project_points(p1, placed, false);
-  if (!partial && conv != full(placed)) return false;
-  if (!partial && !all_valid(p1, placed)) return false;
+  if (!partial && conv != full(placed)) return ++st_.edge_fail_project, false;
+  if (!partial && !all_valid(p1, placed)) return ++st_.edge_fail_collision, false;
   const std::uint32_t good = partial ? conv & check_valid(p1, placed) : full(placed);
   if (good != full(placed)) {
     // Keep the valid prefix: the edge ends at the last point before the first failure.
     const int keep = std::countr_one(good);
-    if (keep < s_.partial_min_points) return false;
+    if (keep < s_.partial_min_points) return ++st_.edge_fail_collision, false;
     pts_.resize(static_cast<std::size_t>(keep + 1) * n);
     truncated_ = true;
   }
   const int count = static_cast<int>(pts_.size()) / n;
   const double allowed = s_.spacing_factor * L / segments;
   for (int i = 1; i < count; ++i)
-    if (dist(pts_.data() + static_cast<std::size_t>(i - 1) * n, pts_.data() + static_cast<std::size_t>(i) * n) > allowed) return false;
+    if (dist(pts_.data() + static_cast<std::size_t>(i - 1) * n, pts_.data() + static_cast<std::size_t>(i) * n) > allowed)
+      return ++st_.edge_fail_spacing, false;
   // Refinement: bisect every gap above the resolution, a batch of gaps at a time.
   order_.resize(count);
   for (int i = 0; i < count; ++i) order_[i] = i;
@@ -317,7 +326,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
       }
     }
     if (gaps.empty()) break;
-    if (order_.size() + gaps.size() > static_cast<std::size_t>(s_.max_edge_points)) return false;
+    if (order_.size() + gaps.size() > static_cast<std::size_t>(s_.max_edge_points)) return ++st_.edge_fail_size, false;
     const int first_new = static_cast<int>(pts_.size()) / n;
     mids_.resize(static_cast<std::size_t>(W) * n);
     for (std::size_t g0 = 0; g0 < gaps.size(); g0 += W) {
@@ -327,15 +336,15 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
         const float* v = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l] + 1]) * n;
         for (int j = 0; j < n; ++j) mids_[static_cast<std::size_t>(l) * n + j] = 0.5f * (u[j] + v[j]);
       }
-      if (project_points(mids_.data(), k, false) != full(k)) return false;
+      if (project_points(mids_.data(), k, false) != full(k)) return ++st_.edge_fail_refine_project, false;
       for (int l = 0; l < k; ++l) {
         const float* u = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l]]) * n;
         const float* v = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l] + 1]) * n;
         const float* mpt = mids_.data() + static_cast<std::size_t>(l) * n;
         const float lim = static_cast<float>(s_.refine_ratio) * glen[g0 + l];
-        if (dist(u, mpt) > lim || dist(mpt, v) > lim) return false;
+        if (dist(u, mpt) > lim || dist(mpt, v) > lim) return ++st_.edge_fail_refine_ratio, false;
       }
-      if (!all_valid(mids_.data(), k)) return false;
+      if (!all_valid(mids_.data(), k)) return ++st_.edge_fail_refine_collision, false;
       pts_.insert(pts_.end(), mids_.begin(), mids_.begin() + static_cast<std::ptrdiff_t>(k) * n);
     }
     next_order_.clear();
@@ -357,6 +366,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
 template <class V>
 typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, bool on_manifold, int& added) {
   const int n = dof_;
+  ++st_.extends;
   float d2 = 0;
   const int near = t.nearest(target, &d2);
   const float d = std::sqrt(d2);
@@ -385,14 +395,38 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
     // Perturbations: approximately Gaussian (Rng::approx_normal, one draw per coordinate).
     float* c = steer.data() + n;
     const float sigma = static_cast<float>(s_.perturbation) * step;
+    bool tangent = false;
+    if (s_.tangent_steps) {
+      // The step along the manifold's tangent space at the node: the chord toward the target
+      // leaves the manifold, and projecting it back can undo most of the step.
+      for (int j = 0; j < n; ++j) c[j] = target[j] - nq[j];
+      if (space_->tangent_project(nq, c, 1)) {
+        float len = 0;
+        for (int j = 0; j < n; ++j) len += c[j] * c[j];
+        len = std::sqrt(len);
+        if (len > 1e-3f * d) {
+          tangent = true;
+          for (int j = 0; j < n; ++j) steer[j] = nq[j] + c[j] * (step / len);
+        }
+      }
+    }
     std::copy_n(steer.data(), n, c);
     for (int l = 1; l < W; ++l)
-      for (int j = 0; j < n; ++j) c[static_cast<std::size_t>(l) * n + j] = steer[j] + rng_.approx_normal() * sigma;
+      for (int j = 0; j < n; ++j) c[static_cast<std::size_t>(l) * n + j] = rng_.approx_normal() * sigma;
+    if (tangent && s_.tangent_perturbation) space_->tangent_project(nq, c + n, W - 1);
+    for (int l = 1; l < W; ++l)
+      for (int j = 0; j < n; ++j) c[static_cast<std::size_t>(l) * n + j] += steer[j];
+    const long it0 = st_.projection_iterations;
     const std::uint32_t conv = project_points(c, W, true, s_.candidate_iterations);
+    st_.stage1_iterations += st_.projection_iterations - it0;
     const std::uint32_t good = conv ? conv & check_valid(c, W) : 0u;
     // The first valid candidates within twice the step, in lane order; if an edge fails, the next
     // candidate is tried (at most edge_attempts).
     int tried = 0;
+    if (!conv)
+      ++st_.stage1_none_converged;
+    else if (!good)
+      ++st_.stage1_none_valid;
     for (int l = 0; l < W && !ok && tried < s_.edge_attempts; ++l) {
       if (!((good >> l) & 1u)) continue;
       const float* x = c + static_cast<std::size_t>(l) * n;
@@ -403,6 +437,7 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
       p = steer.data();
       ok = make_edge(nq, p, false, dense_, s_.partial_extend);
     }
+    if (good && !tried) ++st_.stage1_none_in_range;
   } else {
     ok = make_edge(nq, steer.data(), true, dense_);
     if (ok) {
@@ -413,6 +448,7 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
     }
   }
   if (!ok) {
+    ++st_.extends_trapped;
     if (s_.dynamic_domain) {
       float& r = t.radius[near];
       r = std::isfinite(r) ? r * static_cast<float>(1 - s_.domain_alpha) : static_cast<float>(s_.domain_radius);
@@ -464,6 +500,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     throw Error("start has " + std::to_string(start.size()) + " values, expected " + std::to_string(n));
   if (static_cast<int>(goal.size()) != n) throw Error("goal has " + std::to_string(goal.size()) + " values, expected " + std::to_string(n));
   rng_.reseed(s_.seed);
+  st_ = PlannerStats{};
   auto elapsed = [&] { return std::chrono::duration_cast<std::chrono::nanoseconds>(clock::now() - t0).count(); };
   std::vector<float> fs(start.begin(), start.end()), fg(goal.begin(), goal.end()), x(n), target(n);
   // Endpoints: constraints in double precision; validity by one batched float check of both,
@@ -478,7 +515,9 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     auto verdict = [&](const std::vector<double>& q, bool valid_in_float, bool held_in_float) {
       if (!valid_in_float)
         if (auto v = space_->invalidity(q.data()); !v.empty()) return v;
-      return held_in_float ? std::string() : space_->constraint_violation(q.data());
+      if (held_in_float) return std::string();
+      ++st_.endpoint_double_checks;
+      return space_->constraint_violation(q.data());
     };
     if (auto v = verdict(start, fast & 1u, held & 1u); !v.empty()) {
       r.status = Status::StartInvalid;
@@ -507,12 +546,14 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   // (a projected step may land anywhere within twice the range, so progress is not guaranteed).
   auto connect = [&](Tree& t, const float* goal_node, int& got) {
     float last = std::numeric_limits<float>::infinity();
+    ++st_.connects;
     while (elapsed() <= limit_ns) {
+      ++st_.connect_steps;
       const Extend e = extend(t, goal_node, true, got);
       if (e == Extend::Reached) return true;
-      if (e == Extend::Trapped) return false;
+      if (e == Extend::Trapped) return ++st_.connect_trapped, false;
       const float gap = dist(t.node(got), goal_node);
-      if (!(gap < last)) return false;
+      if (!(gap < last)) return ++st_.connect_no_progress, false;
       last = gap;
     }
     return false;
@@ -544,6 +585,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     a = s_.balance ? (trees_[0].size() <= trees_[1].size() ? 0 : 1) : 1 - a;
   }
   r.nodes = static_cast<std::size_t>(trees_[0].size() + trees_[1].size());
+  r.stats = st_;
   if (!solved) {
     r.planning_time_ns = elapsed();
     r.reason = std::string(to_string(r.status)) + " reached after " + std::to_string(r.iterations) + " iterations and " +

@@ -135,8 +135,10 @@ TYPED_TEST(Abstract, BallsInTheCube) {
 
 TYPED_TEST(Abstract, SphereManifoldThroughTheGap) {
   using V = TypeParam;
-  for (int variant = 0; variant < 5; ++variant) {
+  for (int variant = 0; variant < 7; ++variant) {
     PlannerSettings s;
+    s.tangent_steps = variant >= 5;  // steps along the sphere's tangent plane (FunctionSpace::tangent_project)
+    s.tangent_perturbation = variant == 6;
     s.range = 0.4;
     s.resolution = 0.05;
     s.two_stage = variant != 1;

@@ -471,3 +471,43 @@ TEST(RobotProblems, CertainlyOnManifoldImpliesTheDoubleCheck) {
     }
   }
 }
+
+// The endpoints' float shortcut (RobotSpace::certainly_on_manifold, run at check_tolerance - 0.1
+// tolerance) certifies the plane sample's endpoints, which the problem loader accepts up to
+// check_tolerance (measured: 130 of 130; with `tolerance` itself 97), and every endpoint it
+// certifies passes the double-precision check. The planner counts the endpoints it had to check in
+// double (PlannerStats::endpoint_double_checks).
+TEST(RobotProblems, PlaneEndpointsCertifiedInFloat) {
+  constexpr int W = simd::width<simd::Default>;
+  int certified = 0, total = 0;
+  long double_checks = 0;
+  for (int index = 0; index < 65; ++index) {
+    const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
+                             R"(plane_problems_sample.json", "index": )" + std::to_string(index) + R"(}})";
+    const Problem p = load_problem_string(text, "import.json", kExamples, {"max_iterations=1", "simplify=false"});
+    auto space = p.space<simd::Default>();
+    const int n = space->dof();
+    std::vector<simd::Default> q(n);
+    alignas(64) float col[W];
+    for (int j = 0; j < n; ++j) {
+      for (int l = 0; l < W; ++l) col[l] = static_cast<float>(l == 0 ? p.start[j] : p.goal[j]);
+      q[j] = simd::load<simd::Default>(col);
+    }
+    const std::uint32_t bits = simd::bits<simd::Default>(space->certainly_on_manifold(q.data()));
+    for (int l = 0; l < 2; ++l) {
+      const std::vector<double>& e = l == 0 ? p.start : p.goal;
+      const std::vector<double> f(e.begin(), e.end());
+      std::vector<double> ef(n);
+      for (int j = 0; j < n; ++j) ef[j] = static_cast<float>(e[j]);
+      if ((bits >> l) & 1u) {
+        ++certified;
+        EXPECT_TRUE(space->constraint_violation(ef.data()).empty()) << "problem " << index << " endpoint " << l;
+      }
+      ++total;
+    }
+    double_checks += plan(p).stats.endpoint_double_checks;
+  }
+  std::printf("certified %d of %d endpoints, planner double checks %ld\n", certified, total, double_checks);
+  EXPECT_GE(certified, total - 3);
+  EXPECT_EQ(double_checks, total - certified);
+}

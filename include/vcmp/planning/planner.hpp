@@ -28,23 +28,38 @@ struct PlannerSettings {
   long max_iterations = 20000;  // RRT-Connect iterations (samples)
   double time_limit = 10.0;     // seconds of planning (simplification not counted)
   std::uint64_t seed = 1;
-  bool two_stage = true;         // false: one-stage extend (ablation)
-  double perturbation = 0.3;     // std. dev. of the (near-Gaussian) candidate perturbations, as a fraction of the step
-  double spacing_factor = 2.0;   // after projection, neighbours may be at most this times the placed spacing apart
-  double refine_ratio = 0.75;    // a bisection point must be within this fraction of its gap from both ends
-  int max_edge_points = 2000;    // an edge needing more dense points is rejected
-  bool dynamic_domain = false;   // dynamic-domain sampling
-  double domain_radius = 0.5;    // radius given to a node whose extension failed
-  double domain_alpha = 0.1;     // growth of a node's radius after a successful extension
-  bool balance = true;           // extend the smaller tree
-  bool partial_extend = false;   // constrained: keep the valid prefix of an edge that hits an obstacle
-  int partial_min_points = 2;    // ... if it has at least this many dense points
-  int edge_attempts = 16;        // two-stage: valid candidates whose edge is tried before the extension fails (16: all lanes)
-  int candidate_iterations = 1;  // two-stage: projection iterations after the first candidate converges (0: stop there)
-  bool simplify = true;          // shortcut the path
+  bool two_stage = true;              // false: one-stage extend (ablation)
+  double perturbation = 0.3;          // std. dev. of the (near-Gaussian) candidate perturbations, as a fraction of the step
+  double spacing_factor = 2.0;        // after projection, neighbours may be at most this times the placed spacing apart
+  double refine_ratio = 0.75;         // a bisection point must be within this fraction of its gap from both ends
+  int max_edge_points = 2000;         // an edge needing more dense points is rejected
+  bool dynamic_domain = false;        // dynamic-domain sampling
+  double domain_radius = 0.5;         // radius given to a node whose extension failed
+  double domain_alpha = 0.1;          // growth of a node's radius after a successful extension
+  bool balance = true;                // extend the smaller tree
+  bool partial_extend = false;        // constrained: keep the valid prefix of an edge that hits an obstacle
+  int partial_min_points = 2;         // ... if it has at least this many dense points
+  int edge_attempts = 16;             // two-stage: valid candidates whose edge is tried before the extension fails (16: all lanes)
+  int candidate_iterations = 1;       // two-stage: projection iterations after the first candidate converges (0: stop there)
+  bool tangent_steps = false;         // two-stage: steer along the tangent space at the node (Space::tangent_project)
+  bool tangent_perturbation = false;  // ... and perturb the candidates within it
+  bool simplify = true;               // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
   void check() const;
+};
+
+/// Counters of one plan() call (diagnostics; they cost an increment each).
+struct PlannerStats {
+  long extends = 0, extends_trapped = 0;                          // extend() calls, and those that added nothing
+  long connects = 0, connect_steps = 0, connect_no_progress = 0;  // connect calls, their extend steps, stops without progress
+  long connect_trapped = 0;                                       // connect steps that added nothing
+  long stage1_none_converged = 0, stage1_none_valid = 0, stage1_none_in_range = 0;        // two-stage: why no candidate
+  long edges = 0, edge_fail_project = 0, edge_fail_collision = 0, edge_fail_spacing = 0;  // make_edge calls, failures
+  long edge_fail_refine_project = 0, edge_fail_refine_ratio = 0, edge_fail_refine_collision = 0, edge_fail_size = 0;
+  long endpoint_double_checks = 0;                                        // endpoints the float shortcut could not certify
+  long stage1_iterations = 0;                                             // projection iterations of the two-stage candidates
+  long projections = 0, projection_iterations = 0, validity_batches = 0;  // batched project calls, their iterations, valid calls
 };
 
 enum class Status { Solved, IterationLimit, TimeLimit, StartInvalid, GoalInvalid };
@@ -60,6 +75,7 @@ struct PlanResult {
   std::int64_t planning_time_ns = 0, simplify_time_ns = 0;
   std::size_t nodes = 0;
   double cost = 0, simplified_cost = 0;  // joint-space length
+  PlannerStats stats;                    // counters of the planning part (simplification not counted)
 };
 
 /// Joint-space length of a path.
@@ -133,6 +149,7 @@ class Planner {
   std::vector<int> order_, next_order_, gaps_;
   std::vector<float> glen_;
   bool truncated_ = false;
+  PlannerStats st_;
 };
 
 }  // namespace vcmp::planning

@@ -12,6 +12,7 @@
 #include "vcmp/collision/checker.hpp"
 #include "vcmp/constraint/constraint_set.hpp"
 #include "vcmp/planning/space.hpp"
+#include "vcmp/planning/tangent.hpp"
 #include "vcmp/projection/project.hpp"
 
 namespace vcmp::planning {
@@ -52,7 +53,10 @@ class RobotSpace final : public Space<V> {
     if (cs_ && cs_->empty()) cs_.reset();
     if (cs_) {
       settings_ = opt_.settings(*cs_);
+      probe_settings_ = settings_;
+      probe_settings_.tolerance = opt_.check_tolerance - 0.1 * opt_.tolerance;
       pscr_ = std::make_unique<ProjectionScratch<V>>(*cs_);
+      tangent_ = std::make_unique<TangentSpace>(*cs_, kTightWidth);
     }
   }
   RobotSpace(const RobotSpace& o) : RobotSpace(o.cm_, o.cs_, o.opt_) {}
@@ -77,18 +81,31 @@ class RobotSpace final : public Space<V> {
     if (!cs_) return simd::mask_true<V>();
     return vcmp::project(*cs_, settings_, q, *pscr_, first_lane ? ProjectMode::FirstLane : ProjectMode::AllLanes);
   }
-  /// A lane the float projection leaves where it is holds every constraint within `tolerance` in
-  /// float; float rounding of FK (about 1e-6) is far below the gap to check_tolerance, so the
-  /// double check passes. Used only when check_tolerance >= 1.5 tolerance.
+  /// A lane the float projection (run with the tolerance check_tolerance - 0.1 tolerance) leaves
+  /// where it is holds every constraint within that tolerance in float; float rounding of FK (about
+  /// 1e-6) is far below the remaining margin (0.1 tolerance = 1e-5 by default), so the double check
+  /// passes. Used only when check_tolerance >= 1.5 tolerance. (With `tolerance` itself, endpoints
+  /// the problem loader accepted between tolerance and check_tolerance took the slow double check:
+  /// 33 endpoints of the 65 plane sample problems.)
   simd::Mask<V> certainly_on_manifold(const V* q) override {
     if (!cs_) return simd::mask_true<V>();
     if (!(opt_.check_tolerance >= 1.5 * opt_.tolerance)) return simd::mask_false<V>();
     const int n = dof();
     probe_.assign(q, q + n);
-    simd::Mask<V> same = vcmp::project(*cs_, settings_, probe_.data(), *pscr_, ProjectMode::FirstLane);
+    simd::Mask<V> same = vcmp::project(*cs_, probe_settings_, probe_.data(), *pscr_, ProjectMode::FirstLane);
     for (int j = 0; j < n; ++j) same = same && (probe_[j] == q[j]);
     return same;
   }
+  /// Normals: the Jacobian rows of constraint rows with bounds narrower than kTightWidth, and of
+  /// wider rows q lies outside of (TangentSpace).
+  bool tangent_project(const float* q, float* d, int count) override {
+    if (!tangent_ || tangent_->compute(q) == 0) return false;
+    for (int i = 0; i < count; ++i) tangent_->project(d + static_cast<std::size_t>(i) * dof());
+    return true;
+  }
+  /// Constraint rows with bounds narrower than this (m or rad) are equalities for tangent_project.
+  static constexpr double kTightWidth = 1e-2;
+  int projection_iterations() const override { return pscr_ ? pscr_->iterations : 0; }
   /// Settings and statistics of the last projection (null when unconstrained).
   const ProjectionSettings& projection_settings() const { return settings_; }
   const ProjectionScratch<V>* projection_scratch() const { return pscr_.get(); }
@@ -119,9 +136,10 @@ class RobotSpace final : public Space<V> {
   std::shared_ptr<const ConstraintSet> cs_;
   ProjectionOptions opt_;
   CollisionScratch<V> cscr_;
-  ProjectionSettings settings_;
+  ProjectionSettings settings_, probe_settings_;
   std::unique_ptr<ProjectionScratch<V>> pscr_;
   std::vector<V> probe_;
+  std::unique_ptr<TangentSpace> tangent_;
 };
 
 }  // namespace vcmp::planning

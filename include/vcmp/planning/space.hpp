@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "vcmp/planning/tangent.hpp"
 #include "vcmp/simd.hpp"
 
 namespace vcmp::planning {
@@ -50,6 +51,15 @@ class Space : public PointChecker {
     (void)q;
     return constrained() ? simd::mask_false<V>() : simd::mask_true<V>();
   }
+  /// Projects `count` directions (rows of dof() floats in d) onto the tangent space of the manifold
+  /// at q (a point on it): their components along the normals of the equality-like constraint rows
+  /// are removed (planning/tangent.hpp). False (d unchanged) when the space has no such normals.
+  virtual bool tangent_project(const float* q, float* d, int count) {
+    (void)q, (void)d, (void)count;
+    return false;
+  }
+  /// Iterations the last project() call ran (statistics; 0 when unknown).
+  virtual int projection_iterations() const { return 0; }
   virtual std::unique_ptr<Space> clone() const = 0;
 };
 
@@ -164,6 +174,20 @@ class FunctionSpace final : public Space<V> {
       for (double v : f) w = std::max(w, std::abs(v));
     }
     return w;
+  }
+  /// Every constraint row is an equality: the normals are the rows of J at q.
+  bool tangent_project(const float* q, float* d, int count) override {
+    if (rows_ == 0) return false;
+    const int n = dof(), k = rows_;
+    std::vector<V> qv(n), f(k), J(static_cast<std::size_t>(k) * n, V(0.0f));
+    for (int j = 0; j < n; ++j) qv[j] = V(q[j]);
+    f_(qv.data(), f.data(), J.data());
+    std::vector<double> Jd(J.size()), N;
+    for (std::size_t i = 0; i < J.size(); ++i) Jd[i] = static_cast<double>(simd::lane(J[i], 0));
+    const int m = orthonormal_rows(Jd.data(), k, n, N);
+    if (m == 0) return false;
+    for (int i = 0; i < count; ++i) remove_normals(N.data(), m, n, d + static_cast<std::size_t>(i) * n);
+    return true;
   }
   std::unique_ptr<Space<V>> clone() const override { return std::make_unique<FunctionSpace>(*this); }
 

@@ -3,8 +3,9 @@
 //     scene, 20 and 100 random small cubes, the McVAMP maze with the pen attached and the sphere cage;
 //     configs "random" (uniform in the limits), "free" (collision-free only: nothing exits early) and,
 //     for the maze, "near_problems" (the 200 maze start/goal configurations, perturbed by +-0.05 rad);
-//     maze_pen_noself is the maze with the pen but without the robot's own link pairs (the split of the
-//     cost: valid/empty is FK + self-collision, maze_pen_noself FK + environment + pen pairs).
+//     maze_pen_noself is the maze with the pen but without the robot's own link pairs, pen_noenv the pen
+//     without obstacles (the split of the cost: valid/empty is FK + self-collision, maze_pen_noself
+//     FK + environment + pen pairs, pen_noenv FK + self + pen pairs).
 //   brute/<scene>/<configs>/<lanes>: the same verdict without the hierarchy (every sphere against every
 //     obstacle, every sphere pair): the baseline the hierarchical checker is compared against.
 //   fk/<lanes>: forward kinematics + all sphere centres; fk_only/<lanes>: body poses only (what the
@@ -62,6 +63,10 @@ const CollisionModel& scene(const std::string& name) {
     const std::string f = kShared + "/benchmarks/mcvamp/maze_scene.json";
     env = std::make_shared<const Environment>(load_scene_file(f));
     atts = load_scene_attachments(f, *m);
+  }
+  if (name == "pen_noenv") {  // the pen attached, no obstacles: FK + self + pen pairs
+    env = std::make_shared<const Environment>();
+    atts = load_scene_attachments(kShared + "/benchmarks/mcvamp/maze_scene.json", *m);
   }
   if (name == "maze_pen") {
     const std::string f = kShared + "/benchmarks/mcvamp/maze_scene.json";
@@ -283,7 +288,8 @@ void register_width(const std::string& w) {
                                                                             {"cubes20", {"random", "free"}},
                                                                             {"cubes100", {"random", "free"}},
                                                                             {"maze_pen", {"random", "free", "near_problems"}},
-                                                                            {"maze_pen_noself", {"free"}},
+                                                                            {"maze_pen_noself", {"free", "near_problems"}},
+                                                                            {"pen_noenv", {"near_problems"}},
                                                                             {"sphere_cage", {"random", "free"}}};
   for (const auto& [name, dists] : cases)
     for (const auto& d : dists) {

@@ -34,6 +34,14 @@ PackedObstacle pack(const Obstacle& o, int source) {
   p.kind = o.kind;
   p.aligned = identity;
   p.source = source;
+  Vec3d lo, hi;
+  o.bounds(lo, hi);
+  const double l[3] = {lo.x, lo.y, lo.z}, h[3] = {hi.x, hi.y, hi.z};
+  for (int k = 0; k < 3; ++k) {
+    // Grown by 1e-5 m (+ relative): float rounding of the lane boxes never makes the cull miss.
+    p.lo[k] = std::nextafter(static_cast<float>(l[k] - 1e-5 - 1e-6 * std::abs(l[k])), -std::numeric_limits<float>::infinity());
+    p.hi[k] = std::nextafter(static_cast<float>(h[k] + 1e-5 + 1e-6 * std::abs(h[k])), std::numeric_limits<float>::infinity());
+  }
   return p;
 }
 
@@ -96,6 +104,9 @@ void build_bvh(const Environment& env, std::vector<Item>& items, int lo, int hi,
     for (int k = 0; k < 3; ++k) {
       n.c[k] = static_cast<float>(c[k]);
       n.h[k] = static_cast<float>(h[k] + kPad + 1e-6 * std::abs(c[k]));
+      const double grow = kPad + 1e-6 * (std::abs(c[k]) + h[k]);
+      n.lo[k] = std::nextafter(static_cast<float>(c[k] - h[k] - grow), -std::numeric_limits<float>::infinity());
+      n.hi[k] = std::nextafter(static_cast<float>(c[k] + h[k] + grow), std::numeric_limits<float>::infinity());
     }
   }
   if (hi - lo <= kLeafSize) {
@@ -378,7 +389,13 @@ void prune_pairs(const Model& m, PackedRobot& R, bool use_cache) {
     collision::LinkPair P{a, b, static_cast<int>(R.candidates.size()), 0};
     for (const auto& [i, parts] : pr) {
       collision::Candidate c{A.begin + i, static_cast<int>(R.partners.size()), 0};
-      for (int j : parts) R.partners.push_back(B.begin + j);
+      const float cr = R.r[A.begin + i] + B.radius;
+      c.rr = cr * cr;
+      for (int j : parts) {
+        R.partners.push_back(B.begin + j);
+        const float pr = R.r[A.begin + i] + R.r[B.begin + j];
+        R.partner_rr.push_back(pr * pr);
+      }
       c.end = static_cast<int>(R.partners.size());
       R.candidates.push_back(c);
     }
@@ -427,6 +444,25 @@ void make_groups(PackedRobot& R) {
       R.groups.push_back(G);
     }
     L.group_end = static_cast<int>(R.groups.size());
+  }
+}
+
+// Each link's box in its body frame (of its spheres), grown by kBoxPad: float rounding of the
+// world box (placed centre, |rotation| * half extents) never makes the cull miss.
+constexpr double kBoxPad = 1e-5;
+
+void make_boxes(PackedRobot& R) {
+  for (PackedLink& L : R.links) {
+    double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+    for (int i = L.begin; i < L.end; ++i) {
+      const double p[3] = {R.x[i], R.y[i], R.z[i]};
+      for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k] - R.r[i]), hi[k] = std::max(hi[k], p[k] + R.r[i]);
+    }
+    for (int k = 0; k < 3; ++k) {
+      const double c = 0.5 * (lo[k] + hi[k]);
+      L.bc[k] = static_cast<float>(c);
+      L.bh[k] = round_up(0.5 * (hi[k] - lo[k]) + std::abs(c - L.bc[k]) + kBoxPad);
+    }
   }
 }
 
@@ -525,6 +561,7 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
   prune_pairs(m, R, use_cache);
   for (const float r : R.r) R.r2.push_back(r * r);
   make_groups(R);
+  make_boxes(R);
 
   const float inf = std::numeric_limits<float>::infinity();
   for (int j = 0; j < m.dof_count(); ++j) {
@@ -682,15 +719,39 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
     auto dispatch = [&](const collision::PackedObstacle& o, const PackedLink& L, const M& hb) {
       return collision::with_kind(o, [&]<ShapeKind K, bool A>() { return spheres_vs.template operator()<K, A>(o, L, hb); });
     };
+    auto place_groups = [&](int l, const PackedLink& L) {
+      if (s.groups_placed[l]) return;
+      s.groups_placed[l] = 1;
+      const Transform<V>& t = s.kin.body_pose[L.body];
+      for (int g = L.group_begin; g < L.group_end; ++g) {
+        const collision::Group& G = R.groups[g];
+        const Vec3<V> c = place(t, G.c[0], G.c[1], G.c[2]);
+        s.gx[g] = c.x;
+        s.gy[g] = c.y;
+        s.gz[g] = c.z;
+      }
+    };
+    const Node& root = E.nodes[0];
     for (int l : R.env_order) {
       const PackedLink& L = R.links[l];
-      const V &cx = s.lx[l], &cy = s.ly[l], &cz = s.lz[l];
+      // The link's bounding sphere against the root box, then the link's world box (of its balls)
+      // against the nodes' and the obstacles' boxes.
+      if (!simd::any(mask_and(collision::ball_touches_box(root.c, root.h, s.lx[l], s.ly[l], s.lz[l], L.radius), alive))) continue;
+      const Transform<V>& t = s.kin.body_pose[L.body];
+      const Vec3<V> bc = place(t, L.bc[0], L.bc[1], L.bc[2]);
+      V half[3];
+      for (int k = 0; k < 3; ++k)
+        half[k] = simd::fma(simd::abs(t.r[3 * k]), V(L.bh[0]),
+                            simd::fma(simd::abs(t.r[3 * k + 1]), V(L.bh[1]), simd::abs(t.r[3 * k + 2]) * V(L.bh[2]))) +
+                  V(static_cast<float>(kBoxPad));
+      const V lox = bc.x - half[0], loy = bc.y - half[1], loz = bc.z - half[2];
+      const V hix = bc.x + half[0], hiy = bc.y + half[1], hiz = bc.z + half[2];
       int sp = 0;
       stack[sp++] = 0;
       while (sp > 0) {
         const int ni = stack[--sp];
         const Node& n = E.nodes[ni];
-        if (!simd::any(mask_and(collision::ball_touches_box(n.c, n.h, cx, cy, cz, L.radius), alive))) continue;
+        if (!simd::any(mask_and(collision::boxes_touch(n.lo, n.hi, lox, loy, loz, hix, hiy, hiz), alive))) continue;
         if (n.count == 0) {
           stack[sp++] = n.right;
           stack[sp++] = ni + 1;
@@ -698,19 +759,11 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
         }
         for (int k = n.first; k < n.first + n.count; ++k) {
           const collision::PackedObstacle& o = E.obstacles[k];
-          const M hb = mask_and(collision::ball_hits(o, cx, cy, cz, L.radius), alive);
+          M hb = mask_and(collision::boxes_touch(o.lo, o.hi, lox, loy, loz, hix, hiy, hiz), alive);
           if (!simd::any(hb)) continue;
-          if (!s.groups_placed[l]) {
-            s.groups_placed[l] = 1;
-            const Transform<V>& t = s.kin.body_pose[L.body];
-            for (int g = L.group_begin; g < L.group_end; ++g) {
-              const collision::Group& G = R.groups[g];
-              const Vec3<V> c = place(t, G.c[0], G.c[1], G.c[2]);
-              s.gx[g] = c.x;
-              s.gy[g] = c.y;
-              s.gz[g] = c.z;
-            }
-          }
+          hb = mask_and(collision::ball_hits(o, s.lx[l], s.ly[l], s.lz[l], L.radius), hb);
+          if (!simd::any(hb)) continue;
+          place_groups(l, L);
           if (dispatch(o, L, hb)) return alive;
         }
       }
@@ -727,12 +780,12 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
     for (int c = P.begin; c < P.end; ++c) {
       const collision::Candidate& C = R.candidates[c];
       const int i = C.sphere;
-      const M h1 = mask_and(collision::balls_overlap(X[i], Y[i], Z[i], bx, by, bz, R.r[i] + B.radius), hb);
+      const M h1 = mask_and(collision::balls_within(X[i], Y[i], Z[i], bx, by, bz, C.rr), hb);
       if (!simd::any(h1)) continue;
       M acc = simd::mask_false<V>();  // one branch per candidate, not per partner
       for (int k = C.begin; k < C.end; ++k) {
         const int j = R.partners[k];
-        acc = mask_or(acc, collision::balls_overlap(X[i], Y[i], Z[i], X[j], Y[j], Z[j], R.r[i] + R.r[j]));
+        acc = mask_or(acc, collision::balls_within(X[i], Y[i], Z[i], X[j], Y[j], Z[j], R.partner_rr[k]));
       }
       acc = mask_and(acc, h1);
       if (simd::any(acc) && kill(acc)) return alive;

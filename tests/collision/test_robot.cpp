@@ -198,6 +198,67 @@ TEST(Robot, SphereGroupsCoverTheirLinks) {
   EXPECT_EQ(grouped, 3);  // panda_link5 (12 spheres), panda_hand (18), the pen (9)
 }
 
+// The environment cull: each link's world box (body-frame box bc/bh placed, half extents
+// |rotation| * bh) contains its spheres at random configurations; every packed obstacle box contains
+// the obstacle's bounds and every BVH node box its obstacles. A box without the radii (or a wrong
+// rotation) fails.
+TEST(Robot, CullBoxesContainWhatTheyCull) {
+  const auto m = panda();
+  const std::string f = shared_dir() + "/benchmarks/mcvamp/maze_scene.json";
+  const auto env = std::make_shared<const Environment>(load_scene_file(f));
+  const CollisionModel cm(m, env, load_scene_attachments(f, *m));
+  const auto& R = cm.packed_robot();
+  std::mt19937 rng(5);
+  KinematicsData<double> d(*m);
+  std::vector<Vec3d> c;
+  std::vector<double> r;
+  double tightest = 1e9;
+  for (int t = 0; t < 2000; ++t) {
+    std::vector<double> q;
+    for (const Dof& j : m->dofs) q.push_back(std::uniform_real_distribution<double>(j.lower, j.upper)(rng));
+    cm.world_spheres(q, c, r);
+    forward_kinematics(*m, q.data(), d);
+    for (const auto& L : R.links) {
+      const Transformd& T = d.body_pose[L.body];
+      const Vec3d bc = apply(T, Vec3d{L.bc[0], L.bc[1], L.bc[2]});
+      const double centre[3] = {bc.x, bc.y, bc.z};
+      for (int k = 0; k < 3; ++k) {
+        const double half = std::abs(T.r[3 * k]) * L.bh[0] + std::abs(T.r[3 * k + 1]) * L.bh[1] + std::abs(T.r[3 * k + 2]) * L.bh[2];
+        for (int i = L.begin; i < L.end; ++i) {
+          const double p[3] = {c[i].x, c[i].y, c[i].z};
+          const double slack = half - (std::abs(p[k] - centre[k]) + r[i]);
+          EXPECT_GE(slack, 0) << L.name << " sphere " << i - L.begin << " axis " << k;
+          tightest = std::min(tightest, slack);
+        }
+      }
+    }
+  }
+  EXPECT_LT(tightest, 1e-3);  // the boxes are tight somewhere (not trivially huge)
+  const auto& E = cm.packed_environment();
+  for (const auto& o : E.obstacles) {
+    Vec3d lo, hi;
+    env->obstacles()[o.source].bounds(lo, hi);
+    const double l[3] = {lo.x, lo.y, lo.z}, h[3] = {hi.x, hi.y, hi.z};
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LE(o.lo[k], l[k]);
+      EXPECT_GE(o.hi[k], h[k]);
+    }
+  }
+  for (std::size_t ni = 0; ni < E.nodes.size(); ++ni) {
+    const auto& n = E.nodes[ni];
+    if (n.count == 0) continue;
+    for (int k = n.first; k < n.first + n.count; ++k) {
+      Vec3d lo, hi;
+      env->obstacles()[E.obstacles[k].source].bounds(lo, hi);
+      const double l[3] = {lo.x, lo.y, lo.z}, h[3] = {hi.x, hi.y, hi.z};
+      for (int a = 0; a < 3; ++a) {
+        EXPECT_LE(n.lo[a], l[a]);
+        EXPECT_GE(n.hi[a], h[a]);
+      }
+    }
+  }
+}
+
 // The maze with the pen, self-collision on, at configurations around the 200 maze start/goal
 // configurations (the pen among the walls: many obstacles per BVH leaf reach the pen's bound, the
 // path that tests each sphere against the leaf's box first) and uniform ones. Reference: FCL for

@@ -52,8 +52,9 @@ struct CollisionReport {
 class CollisionModel;
 
 namespace collision {
-struct Node {  // BVH node: a box (centre, half size); leaves hold obstacles [first, first + count)
+struct Node {  // BVH node: a box (centre, half size; also as corners); leaves hold obstacles [first, first + count)
   float c[3], h[3];
+  float lo[3], hi[3];                   // c - h, c + h rounded outward
   int first = 0, count = 0, right = 0;  // inner node: left child is the next node, right child `right`
 };
 struct PackedEnvironment {
@@ -68,6 +69,9 @@ struct PackedLink {
   bool attachment = false;
   int source = 0;                      // Model::collision_links index or attachment index
   int group_begin = 0, group_end = 0;  // sphere groups (none for links with few spheres)
+  // Box (centre, half extents) in the body frame containing the link's spheres: its world box
+  // (centre placed, half extents |rotation| * bh) culls obstacles before the bounding sphere.
+  float bc[3], bh[3];
 };
 struct Group {  // a few spheres of one link (nearby along the link) with their bounding sphere
   float c[3], radius;
@@ -75,6 +79,7 @@ struct Group {  // a few spheres of one link (nearby along the link) with their 
 };
 struct Candidate {  // a sphere of link A and the spheres of link B it can reach: partners[begin, end)
   int sphere = 0, begin = 0, end = 0;
+  float rr = 0;  // (sphere radius + B's bounding radius)^2
 };
 struct LinkPair {  // links a, b whose spheres can touch within the joint limits: candidates[begin, end)
   int a = 0, b = 0, begin = 0, end = 0;
@@ -93,6 +98,7 @@ struct PackedRobot {
   std::vector<LinkPair> pairs;
   std::vector<Candidate> candidates;
   std::vector<int> partners;
+  std::vector<float> partner_rr;    // per partner: (r_candidate + r_partner)^2
   std::vector<float> lower, upper;  // joint limits (rounded outward to float); unbounded: +-inf
   std::vector<int> bounded;         // dofs with limits
 };

@@ -11,12 +11,13 @@ namespace vcmp::collision {
 
 /// Float copy of an Obstacle for the lane kernels.
 struct PackedObstacle {
-  float c[3];         // centre
-  float r[9];         // rotation shape -> world, row-major (column 2 = capsule/cylinder axis)
-  float h[3];         // cuboid half extents
-  float radius;       // cylinder radius
-  float half_length;  // capsule / cylinder
-  float rounding;     // sphere / capsule radius (the core is inflated by it)
+  float c[3];          // centre
+  float r[9];          // rotation shape -> world, row-major (column 2 = capsule/cylinder axis)
+  float h[3];          // cuboid half extents
+  float radius;        // cylinder radius
+  float half_length;   // capsule / cylinder
+  float rounding;      // sphere / capsule radius (the core is inflated by it)
+  float lo[3], hi[3];  // world axis-aligned bounding box, grown outward (a cull that never misses)
   ShapeKind kind;
   bool aligned;  // rotation is the identity (cuboids skip the rotation)
   int source;    // index in the Environment
@@ -90,11 +91,24 @@ inline simd::Mask<V> ball_hits(const PackedObstacle& o, const V& x, const V& y, 
   return core_distance2(o, x, y, z) < V(rr * rr);
 }
 
-/// Lanes where two balls overlap.
+/// Lanes where two points are closer than sqrt(rr2).
+template <class V>
+inline simd::Mask<V> balls_within(const V& ax, const V& ay, const V& az, const V& bx, const V& by, const V& bz, float rr2) {
+  const V dx = ax - bx, dy = ay - by, dz = az - bz;
+  return simd::fma(dx, dx, simd::fma(dy, dy, dz * dz)) < V(rr2);
+}
+
+/// Lanes where two balls overlap (rr: the sum of their radii).
 template <class V>
 inline simd::Mask<V> balls_overlap(const V& ax, const V& ay, const V& az, const V& bx, const V& by, const V& bz, float rr) {
-  const V dx = ax - bx, dy = ay - by, dz = az - bz;
-  return simd::fma(dx, dx, simd::fma(dy, dy, dz * dz)) < V(rr * rr);
+  return balls_within(ax, ay, az, bx, by, bz, rr * rr);
+}
+
+/// Lanes where the lane boxes [lx, hx] x [ly, hy] x [lz, hz] touch the box [lo, hi] (inclusive).
+template <class V>
+inline simd::Mask<V> boxes_touch(const float* lo, const float* hi, const V& lx, const V& ly, const V& lz, const V& hx, const V& hy,
+                                 const V& hz) {
+  return (hx >= V(lo[0])) & (lx <= V(hi[0])) & (hy >= V(lo[1])) & (ly <= V(hi[1])) & (hz >= V(lo[2])) & (lz <= V(hi[2]));
 }
 
 /// Lanes where a ball touches an axis-aligned box (centre c, half size h), inclusive.

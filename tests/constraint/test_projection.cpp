@@ -445,6 +445,38 @@ TEST(Projection, DirectPoseColumnsEqualBuffered) {
   direct_pose_columns_equal_buffered<simd::Default>();
 }
 
+// Projecting with the whole-model forward_kinematics (body lists that hold every moving body)
+// gives exactly the projection with forward_kinematics_bodies on the lists: bimanual (cyclic,
+// one constraint) and Digit (stacked).
+TEST(Projection, FullKinematicsPassEqualsBodyList) {
+  using V = simd::Default;
+  for (int which : {2, 3}) {
+    const auto& p = problem(which);
+    const ConstraintSet& set = *p.set;
+    const int n = set.dof();
+    ProjectionScratch<V> full(set), listed(set);
+    ASSERT_TRUE(which == 2 ? static_cast<bool>(full.all_bodies[0]) : full.union_all_bodies) << p.name;
+    for (auto& a : listed.all_bodies) a = 0;
+    listed.union_all_bodies = false;
+    ProjectionSettings st;
+    st.tolerance = 1e-4;
+    st.max_iterations = 51;
+    st.damping = which == 2 ? 1e-6 : 1e-3;
+    st.combination = which == 2 ? ProjectionCombination::Cyclic : ProjectionCombination::Stacked;
+    for (int trial = 0; trial < 3; ++trial) {
+      auto q1 = testing::pack<V>(problems::seeds(p, simd::width<V>, 0.3, 140 + trial), 0);
+      auto q2 = q1;
+      const auto m1 = project(set, st, q1.data(), full);
+      const auto m2 = project(set, st, q2.data(), listed);
+      EXPECT_EQ(simd::bits<V>(m1), simd::bits<V>(m2)) << p.name;
+      EXPECT_EQ(full.iterations, listed.iterations) << p.name;
+      EXPECT_GT(full.iterations, 1) << p.name;
+      for (int c = 0; c < n; ++c)
+        for (int l = 0; l < simd::width<V>; ++l) ASSERT_EQ(simd::lane(q1[c], l), simd::lane(q2[c], l)) << p.name << " " << c;
+    }
+  }
+}
+
 TEST(Projection, SplitEvaluationEqualsEvaluate) {
   split_evaluation_equals_evaluate<double>();
   split_evaluation_equals_evaluate<simd::Default>();

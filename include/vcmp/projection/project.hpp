@@ -49,17 +49,24 @@ class ProjectionScratch {
   EvalScratch<V> eval;
   std::vector<V> e, J, A, b, dq, seed;
   std::vector<int> union_bodies;
+  // Per constraint (then the union): the body list holds every moving body, so the poses come from
+  // forward_kinematics (one pass, each pose kept in registers for its child; the same values).
+  std::vector<char> all_bodies;
+  bool union_all_bodies = false;
   std::vector<simd::Scalar<V>> lower, upper;  // joint limits in the lane scalar, rounded inward
   // Sparsity of the Jacobian: the columns each constraint can depend on (dofs on its frames' chains,
   // minus a shared prefix for relative poses and distances, which cancels), and for each pair (a, b)
   // of constraints the columns both use (pair_cols[a * size + b]); InnerLM steps sum over these only.
   std::vector<std::vector<int>> cols, pair_cols;
+  // pair_cols as runs of consecutive columns: begin, end, begin, end, ... (the J J^T sums).
+  std::vector<std::vector<int>> pair_runs;
   // Stacked InnerLM step on several constraints: the Cholesky factor of J J^T is computed on its
   // structural non-zeros only (fill-in included; on Digit the hands share no column with the feet,
-  // so their rows skip those). `chol` holds, per column j, the count and indices k < j of row j's
-  // non-zeros, then the count of rows i > j with L(i, j) != 0 and for each the row, the count and the
-  // k < j where both rows are non-zero; `fwd` / `back` the non-zeros of each row / column for the
-  // two triangular solves. Rows stay in the set's order (`order`, `order_start`, `order_row` map
+  // so their rows skip those). `chol` holds, per column j, the columns k < j of row j's non-zeros,
+  // then the count of rows i > j with L(i, j) != 0 and for each the row and the k < j where both
+  // rows are non-zero; `fwd` / `back` the non-zeros of each row / column for the two triangular
+  // solves. Every index list is stored as runs of consecutive indices: the count of runs, then
+  // begin, end of each (detail::append_runs). Rows stay in the set's order (`order`, `order_start`, `order_row` map
   // positions to constraints and rows of J), so every non-trivial operation is the dense
   // factorization's, in the same order: the same result. Empty when the set has one constraint.
   std::vector<int> order, order_start, order_row, chol, fwd, back;

@@ -20,6 +20,21 @@ S inward(double limit, bool upper) {
   return v;
 }
 
+/// Appends the sorted indices `idx` as a count of runs, then begin, end of each run of consecutive indices.
+inline void append_runs(std::vector<int>& out, const std::vector<int>& idx) {
+  const std::size_t at = out.size();
+  out.push_back(0);
+  for (std::size_t t = 0; t < idx.size(); ++t) {
+    if (t == 0 || idx[t] != idx[t - 1] + 1) {
+      ++out[at];
+      out.push_back(idx[t]);
+      out.push_back(idx[t] + 1);
+    } else {
+      out.back() = idx[t] + 1;
+    }
+  }
+}
+
 /// The row order and the symbolic Cholesky factor of the stacked J J^T (ProjectionScratch::chol).
 template <class V>
 void sparse_cholesky_program(const ConstraintSet& set, ProjectionScratch<V>& s) {
@@ -58,8 +73,7 @@ void sparse_cholesky_program(const ConstraintSet& set, ProjectionScratch<V>& s) 
     std::vector<int> diag;
     for (int c = 0; c < j; ++c)
       if (nz[j * k + c]) diag.push_back(c);
-    s.chol.push_back(static_cast<int>(diag.size()));
-    s.chol.insert(s.chol.end(), diag.begin(), diag.end());
+    append_runs(s.chol, diag);
     std::vector<int> rows;
     for (int i = j + 1; i < k; ++i)
       if (nz[i * k + j]) rows.push_back(i);
@@ -69,23 +83,20 @@ void sparse_cholesky_program(const ConstraintSet& set, ProjectionScratch<V>& s) 
       for (int c : diag)
         if (nz[i * k + c]) both.push_back(c);
       s.chol.push_back(i);
-      s.chol.push_back(static_cast<int>(both.size()));
-      s.chol.insert(s.chol.end(), both.begin(), both.end());
+      append_runs(s.chol, both);
     }
   }
   for (int i = 0; i < k; ++i) {  // L y = b: row i's non-zeros
     std::vector<int> f;
     for (int c = 0; c < i; ++c)
       if (nz[i * k + c]) f.push_back(c);
-    s.fwd.push_back(static_cast<int>(f.size()));
-    s.fwd.insert(s.fwd.end(), f.begin(), f.end());
+    append_runs(s.fwd, f);
   }
   for (int i = k - 1; i >= 0; --i) {  // L^T x = y: column i's non-zeros, last row first
     std::vector<int> b;
     for (int r = i + 1; r < k; ++r)
       if (nz[r * k + i]) b.push_back(r);
-    s.back.push_back(static_cast<int>(b.size()));
-    s.back.insert(s.back.end(), b.begin(), b.end());
+    append_runs(s.back, b);
   }
 }
 
@@ -98,35 +109,31 @@ void sparse_cholesky_solve(V* A, V* b, int k, const ProjectionScratch<V>& s) {
   for (int j = 0; j < k; ++j) {
     V* Aj = A + j * k;
     V d = Aj[j];
-    const int nd = *p++;
-    for (int t = 0; t < nd; ++t) d = simd::fnma(Aj[p[t]], Aj[p[t]], d);
-    p += nd;
+    for (int nd = *p++; nd > 0; --nd, p += 2)
+      for (int t = p[0]; t < p[1]; ++t) d = simd::fnma(Aj[t], Aj[t], d);
     const V inv = V(S(1)) / simd::sqrt(simd::max(d, tiny));
     Aj[j] = inv;  // 1 / L_jj
     const int nr = *p++;
     for (int r = 0; r < nr; ++r) {
       V* Ai = A + *p++ * k;
-      const int nb = *p++;
       V acc = Ai[j];
-      for (int t = 0; t < nb; ++t) acc = simd::fnma(Ai[p[t]], Aj[p[t]], acc);
-      p += nb;
+      for (int nb = *p++; nb > 0; --nb, p += 2)
+        for (int t = p[0]; t < p[1]; ++t) acc = simd::fnma(Ai[t], Aj[t], acc);
       Ai[j] = acc * inv;
     }
   }
   const int* f = s.fwd.data();
   for (int i = 0; i < k; ++i) {
-    const int n = *f++;
     V acc = b[i];
-    for (int t = 0; t < n; ++t) acc = simd::fnma(A[i * k + f[t]], b[f[t]], acc);
-    f += n;
+    for (int n = *f++; n > 0; --n, f += 2)
+      for (int t = f[0]; t < f[1]; ++t) acc = simd::fnma(A[i * k + t], b[t], acc);
     b[i] = acc * A[i * k + i];
   }
   const int* l = s.back.data();  // rows from the last one
   for (int i = k - 1; i >= 0; --i) {
-    const int n = *l++;
     V acc = b[i];
-    for (int t = 0; t < n; ++t) acc = simd::fnma(A[l[t] * k + i], b[l[t]], acc);
-    l += n;
+    for (int n = *l++; n > 0; --n, l += 2)
+      for (int t = l[0]; t < l[1]; ++t) acc = simd::fnma(A[t * k + i], b[t], acc);
     b[i] = acc * A[i * k + i];
   }
 }
@@ -147,6 +154,15 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   std::set<int> u;
   for (const auto& c : set.constraints()) u.insert(c.bodies.begin(), c.bodies.end());
   union_bodies.assign(u.begin(), u.end());
+  auto covers = [&](const std::vector<int>& bodies) {
+    if (!eval.kin) return false;
+    const std::set<int> have(bodies.begin(), bodies.end());
+    for (int b : eval.kin->moving)
+      if (!have.count(b)) return false;
+    return true;
+  };
+  for (const auto& c : set.constraints()) all_bodies.push_back(covers(c.bodies));
+  union_all_bodies = covers(union_bodies);
   lane_residual.assign(simd::width<V>, 0.0);
   const std::size_t m = set.size();
   for (const auto& c : set.constraints()) cols.push_back(c.cols);
@@ -154,6 +170,16 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   for (std::size_t a = 0; a < m; ++a)
     for (std::size_t b = 0; b < m; ++b)
       std::set_intersection(cols[a].begin(), cols[a].end(), cols[b].begin(), cols[b].end(), std::back_inserter(pair_cols[a * m + b]));
+  pair_runs.resize(m * m);
+  for (std::size_t i = 0; i < m * m; ++i)
+    for (std::size_t t = 0; t < pair_cols[i].size(); ++t) {
+      if (t == 0 || pair_cols[i][t] != pair_cols[i][t - 1] + 1) {
+        pair_runs[i].push_back(pair_cols[i][t]);
+        pair_runs[i].push_back(pair_cols[i][t] + 1);
+      } else {
+        pair_runs[i].back() = pair_cols[i][t] + 1;
+      }
+    }
   if (m > 1) detail::sparse_cholesky_program(set, *this);
   for (int c = 0; c < nd; ++c) {
     lower.push_back(detail::inward<simd::Scalar<V>>(set.lower_limits()[c], false));
@@ -163,14 +189,15 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
 
 namespace detail {
 
-/// Sum over `cols` of a[col] * b[col]; all n columns contiguously when cols holds them all.
+/// Sum of a[col] * b[col] over the columns of `runs` (ProjectionScratch::pair_runs), in
+/// increasing column order.
 template <class V>
-V dot_over_columns(const V* a, const V* b, int n, const std::vector<int>& cols) {
+V dot_over_columns(const V* a, const V* b, const std::vector<int>& runs) {
   V acc = V(0);
-  if (static_cast<int>(cols.size()) == n)
-    for (int col = 0; col < n; ++col) acc = simd::fma(a[col], b[col], acc);
-  else
-    for (int col : cols) acc = simd::fma(a[col], b[col], acc);
+  const int* r = runs.data();
+  const int* end = r + runs.size();
+  for (; r != end; r += 2)
+    for (int col = r[0]; col < r[1]; ++col) acc = simd::fma(a[col], b[col], acc);
   return acc;
 }
 
@@ -197,13 +224,13 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
           const int a = s.order[pa], ra = s.order_start[pa];
           for (std::size_t pc = 0; pc <= pa; ++pc) {
             const int c = s.order[pc], rc = s.order_start[pc];
-            const std::vector<int>& cols = s.pair_cols[a * m + c];
+            const std::vector<int>& runs = s.pair_runs[a * m + c];
             for (int i = 0; i < set[a].rows; ++i) {
               const V* Ji = J + row[ra + i] * n;
               const int jn = c == a ? i + 1 : set[c].rows;
               for (int j = 0; j < jn; ++j) {
                 const V* Jj = J + row[rc + j] * n;
-                A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, n, cols);
+                A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, runs);
               }
             }
           }
@@ -229,13 +256,13 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
       for (std::size_t a = first; a < last; ra += set[a].rows, ++a) {
         int rc = 0;
         for (std::size_t c = first; c <= a; rc += set[c].rows, ++c) {
-          const std::vector<int>& cols = s.pair_cols[a * m + c];
+          const std::vector<int>& runs = s.pair_runs[a * m + c];
           for (int i = 0; i < set[a].rows; ++i) {
             const V* Ji = J + (ra + i) * n;
             const int jn = c == a ? i + 1 : set[c].rows;
             for (int j = 0; j < jn; ++j) {
               const V* Jj = J + (rc + j) * n;
-              A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, n, cols);
+              A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, runs);
             }
           }
         }
@@ -342,7 +369,10 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       s.J_clean = false;  // constraints share the rows of s.J
       for (std::size_t ci = 0; ci < set.size(); ++ci) {
         const Constraint& c = set[ci];
-        if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, c.bodies);
+        if (model && s.all_bodies[ci])
+          forward_kinematics(*model, q, *s.eval.kin);
+        else if (model)
+          forward_kinematics_bodies(*model, q, *s.eval.kin, c.bodies);
         evaluate_residual(set, ci, q, s.eval, s.e.data());  // the residual first: no Jacobian if it holds
         const V r2 = detail::squared_sum(s.e.data(), c.rows);
         worst = simd::max(worst, r2);
@@ -356,7 +386,10 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       converged = so3::mask_or<V>(converged, so3::mask_and<V>(active, so3::mask_not<V>(stepped)));
       active = so3::mask_and<V>(active, stepped);
     } else {
-      if (model) forward_kinematics_bodies(*model, q, *s.eval.kin, s.union_bodies);
+      if (model && s.union_all_bodies)
+        forward_kinematics(*model, q, *s.eval.kin);
+      else if (model)
+        forward_kinematics_bodies(*model, q, *s.eval.kin, s.union_bodies);
       // Residuals first; the Jacobians only if a lane still needs a step (in FirstLane mode, not
       // once a lane has converged).
       int row = 0;

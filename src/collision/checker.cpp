@@ -56,6 +56,9 @@ using collision::PackedRobot;
 
 // Culling volumes are grown by this much so that float rounding never makes them miss.
 constexpr double kPad = 1e-5;
+// Sphere radii are grown by this much in the float checker, so that a configuration it accepts is
+// also collision-free in double precision (float FK and distance rounding stay well below it).
+constexpr double kFloatMargin = 2e-6;
 constexpr int kLeafSize = 4;
 
 template <class M>
@@ -475,7 +478,7 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
     R.x.push_back(static_cast<float>(sp.centre.x));
     R.y.push_back(static_cast<float>(sp.centre.y));
     R.z.push_back(static_cast<float>(sp.centre.z));
-    R.r.push_back(static_cast<float>(sp.radius));
+    R.r.push_back(static_cast<float>(sp.radius + kFloatMargin));
   }
   for (int i = 0; i < static_cast<int>(m.collision_links.size()); ++i) {
     const CollisionLink& cl = m.collision_links[i];
@@ -523,7 +526,7 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
       R.x.push_back(static_cast<float>(c.x));
       R.y.push_back(static_cast<float>(c.y));
       R.z.push_back(static_cast<float>(c.z));
-      R.r.push_back(static_cast<float>(r));
+      R.r.push_back(static_cast<float>(r + kFloatMargin));
     }
     l.end = static_cast<int>(R.x.size());
     Vec3d bc;

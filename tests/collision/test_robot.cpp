@@ -618,5 +618,36 @@ TYPED_TEST(Robot, MotionValidation) {
   EXPECT_LT(rejected, edges - 10);
 }
 
+// A float "valid" must hold in double: a sphere obstacle placed to overlap one robot sphere by
+// 2e-8 m (in double) is always reported, although that is below float rounding of the FK.
+TYPED_TEST(Robot, FloatValidIsValidInDouble) {
+  using V = TypeParam;
+  const auto model = panda();
+  std::mt19937 rng(91);
+  const CollisionModel bare(model, std::make_shared<const Environment>(), {}, false);
+  std::vector<Vec3d> centres;
+  std::vector<double> radii;
+  int missed = 0;
+  const int trials = 300;
+  for (int t = 0; t < trials; ++t) {
+    auto q = random_configuration(*model, rng);
+    for (double& x : q) x = static_cast<float>(x);  // the configuration both precisions see
+    bare.world_spheres(q, centres, radii);
+    const int k = std::uniform_int_distribution<int>(0, static_cast<int>(radii.size()) - 1)(rng);
+    const Vec3d u = random_vec(rng, {-1, -1, -1}, {1, 1, 1});
+    const double n = std::sqrt(u.x * u.x + u.y * u.y + u.z * u.z);
+    const double r = 0.05, d = radii[k] + r - 2e-8;
+    const Vec3d c{centres[k].x + d * u.x / n, centres[k].y + d * u.y / n, centres[k].z + d * u.z / n};
+    auto env = std::make_shared<Environment>();
+    env->add_sphere("probe", c, r);
+    const CollisionModel cm(model, env, {}, false);
+    ASSERT_TRUE(cm.explain(q).has_value()) << "trial " << t;  // double sees the overlap
+    CollisionScratch<V> scratch(cm);
+    const auto lanes = pack_lanes<V>({q});
+    missed += simd::bits<V>(cm.valid(lanes.data(), scratch)) != 0;
+  }
+  EXPECT_EQ(missed, 0) << "of " << trials << " overlaps of 2e-8 m";
+}
+
 }  // namespace
 }  // namespace vcmp::testing

@@ -110,8 +110,8 @@ def digit(out=here):
             "environment": env,
             "constraints": feet + [com] + loops + ([hold] if carry else []),
             # range 1.0, perturbation 0.2 (tools/whole_body_sweep.py, docs/whole_body.md): planning CPU time per
-            # segment 0.71-0.90x of range 0.75 / 0.3 (100 seeds). candidate_iterations has no effect here (stacked
-            # projection, see docs/whole_body.md).
+            # segment 0.71-0.90x of range 0.75 / 0.3 (100 seeds). candidate_iterations: the default 1
+            # (docs/whole_body.md).
             "planner": {"range": 1.0, "resolution": 0.05, "max_iterations": 20000, "time_limit": 20.0,
                         "perturbation": 0.2},
         }

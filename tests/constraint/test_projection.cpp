@@ -113,6 +113,39 @@ TEST(Projection, FirstLaneModeStopsEarly) {
   EXPECT_GT(all.converged, 0);
 }
 
+// A repeated FirstLane call on the same batch keeps the lanes that hold and steps the others
+// (the planner's candidate_iterations rely on it), in both combinations.
+TEST(Projection, RepeatedFirstLaneCallStepsTheOthers) {
+  using V = simd::Default;
+  const auto& p = problem(3);
+  const int n = p.set->dof();
+  for (auto comb : {ProjectionCombination::Cyclic, ProjectionCombination::Stacked}) {
+    ProjectionSettings st;
+    st.combination = comb;
+    ProjectionScratch<V> s(*p.set);
+    int checked = 0;
+    for (int trial = 0; trial < 20 && checked < 3; ++trial) {
+      auto q = testing::pack<V>(problems::seeds(p, simd::width<V>, 0.3, 300 + trial), 0);
+      const std::uint32_t first = simd::bits<V>(project(*p.set, st, q.data(), s, ProjectMode::FirstLane));
+      if (!first || first == simd::bits<V>(simd::mask_true<V>())) continue;
+      ++checked;
+      const auto before = q;
+      project(*p.set, st, q.data(), s, ProjectMode::FirstLane);
+      int moved = 0;
+      for (int l = 0; l < simd::width<V>; ++l) {
+        bool changed = false;
+        for (int c = 0; c < n; ++c) changed = changed || simd::lane(q[c], l) != simd::lane(before[c], l);
+        if ((first >> l) & 1u)
+          EXPECT_FALSE(changed) << "lane " << l << " held and moved";
+        else
+          moved += changed;
+      }
+      EXPECT_GT(moved, 0) << (comb == ProjectionCombination::Stacked ? "stacked" : "cyclic");
+    }
+    EXPECT_GT(checked, 0);
+  }
+}
+
 TEST(Projection, DivergenceGuardStopsLanes) {
   const auto& p = problem(2);
   const auto seeds = problems::seeds(p, 8, 0.3, 9);

@@ -390,8 +390,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
         forward_kinematics(*model, q, *s.eval.kin);
       else if (model)
         forward_kinematics_bodies(*model, q, *s.eval.kin, s.union_bodies);
-      // Residuals first; the Jacobians only if a lane still needs a step (in FirstLane mode, not
-      // once a lane has converged).
+      // Residuals first; the Jacobians only if a lane still needs a step.
       int row = 0;
       M ok = simd::mask_true<V>();
       for (std::size_t ci = 0; ci < set.size(); ++ci) {
@@ -404,7 +403,8 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       }
       converged = so3::mask_or<V>(converged, so3::mask_and<V>(active, ok));
       active = so3::mask_and<V>(active, so3::mask_not<V>(ok));
-      if (mode == ProjectMode::FirstLane && simd::any(converged)) break;
+      // As in the cyclic form, the lanes that do not hold yet take their step even once one holds
+      // (FirstLane stops below), so a repeated FirstLane call on the batch checks them first.
       if (simd::any(active)) {
         row = 0;
         for (std::size_t ci = 0; ci < set.size(); ++ci) {

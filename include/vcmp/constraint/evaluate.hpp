@@ -158,15 +158,15 @@ void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const
   const int nd = m.dof_count();
   const KinematicsData<V>& kin = *s.kin;
   const bool relative = c.base_frame >= 0;
+  const std::array<V, 9>& M = k.M;
+  const Vec3<V>& d = k.d;
+  const std::array<V, 9> L = so3::left_jacobian_inverse(k.phi, k.theta);
+  std::array<V, 9> N;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) N[3 * i + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
   if (c.distinct_dofs) {
     // Each column comes from one body of one chain: written directly, no 6 x nd buffers. The
     // arithmetic is the buffered one's with the other chain's (zero) terms left out.
-    const std::array<V, 9>& M = k.M;
-    const Vec3<V>& d = k.d;
-    const std::array<V, 9> L = so3::left_jacobian_inverse(k.phi, k.theta);
-    std::array<V, 9> N;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) N[3 * i + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
     Vec3<V> l, w;
     for (int b : c.chain_a) {
       const Body& bb = m.bodies[b];
@@ -193,12 +193,6 @@ void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const
   }
   zero_columns(s.jb.data(), 6, nd, c.cols);
   chain_point_jacobian(m, kin, c.chain_a, k.a, s.jb.data());
-  const std::array<V, 9>& M = k.M;
-  const Vec3<V>& d = k.d;
-  const std::array<V, 9> L = so3::left_jacobian_inverse(k.phi, k.theta);
-  std::array<V, 9> N;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) N[3 * i + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
   const V* jb = s.jb.data();
   const V* ja = s.ja.data();
   for (int col : c.cols) {

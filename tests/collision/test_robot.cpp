@@ -55,6 +55,18 @@ Environment random_scene(std::mt19937& rng, int n) {
   return env;
 }
 
+// Counts of reference verdicts (+1 colliding, 0 free, -1 within the band); add() is false for the band.
+struct Tally {
+  int cases = 0, in_band = 0, colliding = 0;
+  bool add(int v, bool& any_band, bool& all_ref) {
+    ++cases;
+    if (v < 0) return ++in_band, any_band = true, false;
+    colliding += v;
+    all_ref = all_ref && v == 0;
+    return true;
+  }
+};
+
 // Reference verdict from FCL: +1 colliding, 0 free, -1 within the band (skipped).
 int fcl_verdict(const std::vector<WorldSphere>& spheres, int robot_count, const std::vector<std::shared_ptr<fcl::CollisionObjectd>>& obs,
                 const Environment& env, const Model& m) {
@@ -89,7 +101,8 @@ TYPED_TEST(Robot, EnvironmentAgreesWithFcl) {
   constexpr int W = simd::width<V>;
   const auto model = panda();
   std::mt19937 rng(11 + W);
-  int cases = 0, in_band = 0, colliding = 0;
+  Tally tally;
+  auto& [cases, in_band, colliding] = tally;
   for (int scene = 0; scene < 12; ++scene) {
     const auto env = std::make_shared<const Environment>(random_scene(rng, 10));
     const bool with_pen = scene % 2 == 1;
@@ -108,14 +121,7 @@ TYPED_TEST(Robot, EnvironmentAgreesWithFcl) {
         int rc = 0;
         const auto spheres = world_spheres(*model, qs[i], with_pen ? &att : nullptr, &rc);
         const int v = fcl_verdict(spheres, rc, obs, *env, *model);
-        ++cases;
-        if (v < 0) {
-          ++in_band;
-          any_band = true;
-          continue;
-        }
-        colliding += v;
-        all_ref = all_ref && v == 0;
+        if (!tally.add(v, any_band, all_ref)) continue;
         EXPECT_EQ(v == 0, bool((valid >> i) & 1u)) << "scene " << scene << " lane " << i;
       }
       if (!any_band) EXPECT_EQ(cm.all_valid(q.data(), scratch), all_ref);
@@ -284,7 +290,9 @@ TYPED_TEST(Robot, MazeWithPenAgreesWithReferences) {
   }
   std::mt19937 rng(23 + W);
   std::uniform_real_distribution<double> u(-1, 1);
-  int cases = 0, in_band = 0, colliding = 0, batches_mixed = 0;
+  Tally tally;
+  auto& [cases, in_band, colliding] = tally;
+  int batches_mixed = 0;
   for (int batch = 0; batch < 2048 / W; ++batch) {
     std::vector<std::vector<double>> qs;
     for (int i = 0; i < W; ++i) {
@@ -316,15 +324,8 @@ TYPED_TEST(Robot, MazeWithPenAgreesWithReferences) {
             if (gap < 0 && v == 0) v = 1;
           }
       }
-      ++cases;
-      if (v < 0) {
-        ++in_band;
-        any_band = true;
-        continue;
-      }
-      colliding += v;
+      if (!tally.add(v, any_band, all_ref)) continue;
       any_free = any_free || v == 0;
-      all_ref = all_ref && v == 0;
       EXPECT_EQ(v == 0, bool((valid >> i) & 1u)) << "batch " << batch << " lane " << i;
     }
     batches_mixed += any_free && !all_ref;

@@ -255,12 +255,6 @@ TEST(Projection, ClampedFloatStaysInsideDoubleLimits) {
   }
 }
 
-}  // namespace
-}  // namespace vcmp
-
-namespace vcmp {
-namespace {
-
 // The InnerLM step sums J J^T and J^T b over each constraint's columns only
 // (Constraint::cols); every other column of the double-precision Jacobian must be zero,
 // and on Digit the hands and rods use few columns (the shared base/torso prefix cancels).
@@ -290,12 +284,6 @@ TEST(Projection, ConstraintColumnsCoverTheJacobian) {
     if (c.type == ConstraintType::Distance || c.base_frame >= 0) EXPECT_LT(static_cast<int>(c.cols.size()), digit.dof() / 3) << c.name;
 }
 
-}  // namespace
-}  // namespace vcmp
-
-namespace vcmp {
-namespace {
-
 // The InnerLM step (own columns per constraint pair, hinge rows inside their bounds in every lane
 // left out) equals the dense damped step J^T (J J^T + lambda I)^-1 e solved by Eigen.
 TEST(Projection, StepMatchesDenseSolve) {
@@ -322,12 +310,6 @@ TEST(Projection, StepMatchesDenseSolve) {
     }
   }
 }
-
-}  // namespace
-}  // namespace vcmp
-
-namespace vcmp {
-namespace {
 
 // Constraint::cols against central finite differences of the double residual (independent of the
 // Jacobian code, which now writes only these columns): every other column's derivative is zero.

@@ -5,6 +5,15 @@ Each record of results.jsonl has at least: suite, planner, index, obstacles, sol
 iterations, path_cost, simplified_cost. A run counts as a success only when it is solved and its path is valid.
 Records of whole-body suites also have a task (the group is "suite/task", the index is the seed number); the
 speed-ups compare runs with the same group and index that both planners solved.
+
+Speed-ups (summary.json keys, planner X against the reference R, over the problems = (group, index) both solved):
+- speedup_of_reference_median = median over those problems of X's time / median over them of R's time (a ratio of
+  medians), speedup_of_reference_mean = mean of X's / mean of R's (a ratio of means);
+- speedup_per_problem_median = the median over those problems of X's time / R's time on the same problem.
+A planner with several runs of one problem (`vcmp bench --seeds N` on the Panda suites: N vcmp runs per problem,
+one OMPL run) enters with its per-problem time = the mean over its successful runs of that problem; a problem
+counts as solved by it when at least one run succeeded (reference_runs_failed_on_both counts the reference's
+failed runs on the problems compared).
 """
 import argparse
 import json
@@ -66,6 +75,18 @@ def group_of(r):
     return f"{g}/{r['task']}" if r.get("task") else g
 
 
+def per_problem(records):
+    """index -> (mean planning time in ns over the successful runs, successful runs, runs)."""
+    by = defaultdict(list)
+    for r in records:
+        by[r["index"]].append(r)
+    out = {}
+    for i, rs in by.items():
+        good = [r["planning_time_ns"] for r in rs if ok(r)]
+        out[i] = (sum(good) / len(good) if good else None, len(good), len(rs))
+    return out
+
+
 def summarize(records, reference):
     groups = defaultdict(list)
     for r in records:
@@ -90,14 +111,18 @@ def summarize(records, reference):
                 row["mean_simplified_cost"] = sum(costs) / len(costs) if costs else None
                 row["std_simplified_cost"] = std(costs)
                 if planner != reference and (suite, reference) in groups and b is None:
-                    ref = {r["index"]: r for r in groups[(suite, reference)] if ok(r)}
-                    both = [(r, ref[r["index"]]) for r in good if r["index"] in ref]
+                    ref = per_problem(groups[(suite, reference)])
+                    own = per_problem(rs)
+                    both = sorted(i for i, (t, _, _) in own.items() if t is not None and i in ref and ref[i][0] is not None)
                     if both:
-                        mine = sorted(r["planning_time_ns"] for r, _ in both)
-                        theirs = sorted(q["planning_time_ns"] for _, q in both)
+                        mine = sorted(own[i][0] for i in both)
+                        theirs = sorted(ref[i][0] for i in both)
                         row["both_solved"] = len(both)
                         row["speedup_of_reference_median"] = percentile(mine, 0.5) / max(percentile(theirs, 0.5), 1)
                         row["speedup_of_reference_mean"] = (sum(mine) / len(mine)) / max(sum(theirs) / len(theirs), 1)
+                        row["speedup_per_problem_median"] = percentile(sorted(own[i][0] / max(ref[i][0], 1) for i in both), 0.5)
+                        row["reference_runs_on_both"] = sum(ref[i][2] for i in both)
+                        row["reference_runs_failed_on_both"] = sum(ref[i][2] - ref[i][1] for i in both)
                 rows.append(row)
         out["suites"][suite] = rows
     return out
@@ -116,18 +141,24 @@ def report_md(summary, meta):
     for k, v in meta.items():
         lines.append(f"- {k}: {v}")
     lines += ["", "Times are planning times of successful runs (solved and re-validated); cost is the simplified path's "
-              "joint-space length; std is the sample standard deviation. Speed-ups: the other planner's time divided by "
-              f"{summary['reference']}'s, on the runs both solved.", ""]
+              "joint-space length; std is the sample standard deviation. Speed-ups, on the problems both solved: the "
+              f"median (mean) of the other planner's times divided by the median (mean) of {summary['reference']}'s "
+              "(ratios of medians and of means), and the median over those problems of the per-problem ratio. "
+              "A planner with several runs of a problem (--seeds) enters with its mean over the successful runs.", ""]
     ref = summary["reference"]
     for suite, rows in summary["suites"].items():
         lines += [f"## {suite}", "",
                   "| planner | bin | success | mean ms | std ms | Q1 ms | median ms | Q3 ms | p95 ms | cost (mean ± std) | "
-                  f"speed-up of {ref} (median / mean, both solved) |",
+                  f"speed-up of {ref} (median / mean, both solved; per-problem median) |",
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             sp = "—"
             if "both_solved" in r:
                 sp = f"{fmt(r['speedup_of_reference_median'])}x / {fmt(r['speedup_of_reference_mean'])}x (n={r['both_solved']})"
+                if "speedup_per_problem_median" in r:
+                    sp += f"; {fmt(r['speedup_per_problem_median'])}x"
+                if r.get("reference_runs_on_both", r["both_solved"]) != r["both_solved"]:
+                    sp += f" ({ref}: {r['reference_runs_on_both']} runs, {r['reference_runs_failed_on_both']} failed)"
             cost = "—" if r["mean_simplified_cost"] is None else f"{r['mean_simplified_cost']:.3g} ± {fmt(r['std_simplified_cost'])}"
             lines.append(f"| {r['planner']} | {r['bin']} | {r['succeeded']}/{r['attempted']} ({100 * r['success_rate']:.0f}%) | "
                          f"{fmt(r['mean_ms'])} | {fmt(r['std_ms'])} | {fmt(r['q1_ms'])} | {fmt(r['median_ms'])} | "

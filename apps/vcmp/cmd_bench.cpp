@@ -41,7 +41,8 @@ namespace fs = std::filesystem;
 struct BenchOptions {
   std::string suite, problems, format, scene, robot, srdf, out;
   bool keep_orientation = false, save_paths = false;
-  long limit = 0, first = 0, baseline_limit = 0, seeds = 30;
+  long limit = 0, first = 0, baseline_limit = 0;
+  long seeds = -1;  // whole-body: seeds per task (unset: 30); Panda suites: vcmp runs per problem (unset: 1)
   int threads = 1;
   std::string planners = "vcmp,ompl";
   double timeout = 10.0;
@@ -151,21 +152,24 @@ json problem_doc(const SuiteSpec& s, const BenchOptions& o, std::size_t index) {
 
 // One unit of work: a problem (Panda suites: index in the file) or a task and seed (whole-body).
 struct Item {
-  std::size_t index = 0;  // record index: problem index, or seed number within the task
-  std::size_t rank = 0;   // position among the selected problems / seeds (for --baseline-limit)
-  int task = -1;          // whole-body: index into SuiteSpec::tasks
+  std::size_t index = 0;   // record index: problem index, or seed number within the task
+  std::size_t rank = 0;    // position among the selected problems / seeds (for --baseline-limit)
+  int task = -1;           // whole-body: index into SuiteSpec::tasks
+  std::uint64_t seed = 0;  // vcmp planners' seed
+  long repeat = -1;        // Panda suites with --seeds N > 1: which of the N vcmp runs (the OMPL planners run at 0 only)
 };
 
 bool is_ompl(const std::string& planner) { return planner.rfind("ompl", 0) == 0; }
 
-json run_one(const std::string& planner, const Problem& p, const BenchOptions& o, const SuiteSpec& spec, std::size_t index) {
+json run_one(const std::string& planner, const Problem& p, const BenchOptions& o, const SuiteSpec& spec, std::size_t index,
+             std::uint64_t seed) {
   json r{{"planner", planner}, {"index", index}, {"obstacles", p.environment ? p.environment->size() : 0}};
   planning::PlanResult res;
   auto space = p.space<>();
   const bool constrained = space->constrained();
   if (planner == "vcmp" || planner == "vcmp-one-stage") {
     auto s = p.settings;
-    s.seed = o.seed + index;
+    s.seed = seed;
     s.time_limit = o.timeout;
     s.max_iterations = 1'000'000'000;  // the timeout is the only limit, as for OMPL
     s.two_stage = planner == "vcmp";
@@ -307,6 +311,7 @@ int run(const BenchOptions& o) {
   if (o.ompl_lambda != 0 && !(o.ompl_lambda > 1)) throw Error("--ompl-lambda must be greater than 1");
   if (o.baseline_limit < 0) throw Error("--baseline-limit must not be negative");
   if (o.limit < 0) throw Error("--limit must not be negative");
+  if (o.seeds == 0 || o.seeds < -1) throw Error("--seeds must be at least 1");
   json extra_meta = json::object();
   for (const auto& kv : o.meta) {
     const auto eq = kv.find('=');
@@ -318,7 +323,7 @@ int run(const BenchOptions& o) {
   std::vector<Item> items;
   std::vector<std::shared_ptr<const Problem>> task_problems;
   if (!spec.tasks.empty()) {
-    if (o.seeds < 1) throw Error("--seeds must be at least 1");
+    const long seeds = o.seeds < 0 ? 30 : o.seeds;
     const long ntasks = static_cast<long>(spec.tasks.size());
     if (o.first < 0 || o.first >= ntasks)
       throw Error("--first " + std::to_string(o.first) + " is outside the " + std::to_string(ntasks) + " tasks of suite " + spec.name);
@@ -326,7 +331,9 @@ int run(const BenchOptions& o) {
     task_problems.resize(spec.tasks.size());
     for (long t = o.first; t < end; ++t) {
       task_problems[t] = std::make_shared<const Problem>(load_problem(spec.tasks[t].file, o.set));
-      for (long k = 0; k < o.seeds; ++k) items.push_back({static_cast<std::size_t>(k), static_cast<std::size_t>(k), static_cast<int>(t)});
+      for (long k = 0; k < seeds; ++k)
+        items.push_back(
+            {static_cast<std::size_t>(k), static_cast<std::size_t>(k), static_cast<int>(t), o.seed + static_cast<std::uint64_t>(k)});
     }
   } else {
     const std::size_t total = count_problems(spec.problems);
@@ -334,7 +341,12 @@ int run(const BenchOptions& o) {
       throw Error("--first " + std::to_string(o.first) + " is outside the " + std::to_string(total) + " problems of " + spec.problems);
     std::size_t end = total;
     if (o.limit > 0) end = std::min(total, static_cast<std::size_t>(o.first + o.limit));
-    for (std::size_t i = o.first; i < end; ++i) items.push_back({i, i - o.first, -1});
+    // Run k of problem i uses seed --seed + i + k * (problems in the file): run 0 is the seed a one-run
+    // bench uses, and no two runs of the file share a seed.
+    const long repeats = o.seeds < 0 ? 1 : o.seeds;
+    for (std::size_t i = o.first; i < end; ++i)
+      for (long k = 0; k < repeats; ++k)
+        items.push_back({i, i - o.first, -1, o.seed + i + static_cast<std::uint64_t>(k) * total, repeats > 1 ? k : -1});
   }
   auto load_item = [&](const Item& it) -> std::shared_ptr<const Problem> {
     if (it.task >= 0) return task_problems[it.task];
@@ -344,7 +356,8 @@ int run(const BenchOptions& o) {
   std::vector<std::pair<std::size_t, std::string>> jobs;
   for (std::size_t i = 0; i < items.size(); ++i)
     for (const auto& pl : planners)
-      if (!is_ompl(pl) || o.baseline_limit == 0 || items[i].rank < static_cast<std::size_t>(o.baseline_limit)) jobs.emplace_back(i, pl);
+      if (!is_ompl(pl) || (items[i].repeat <= 0 && (o.baseline_limit == 0 || items[i].rank < static_cast<std::size_t>(o.baseline_limit))))
+        jobs.emplace_back(i, pl);
 
   fs::path dir = o.out.empty() ? fs::path("bench-" + spec.name) : fs::path(o.out);
   fs::create_directories(dir);
@@ -362,7 +375,7 @@ int run(const BenchOptions& o) {
       BenchOptions w = o;
       w.timeout = std::min(o.timeout, 1.0);
       w.baseline_timeout = std::min(o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout, 1.0);
-      run_one(pl, *p, w, spec, items.front().index);
+      run_one(pl, *p, w, spec, items.front().index, items.front().seed);
     }
   } catch (const Error&) {
   }
@@ -378,7 +391,7 @@ int run(const BenchOptions& o) {
       json r;
       try {
         const auto p = load_item(it);
-        r = run_one(planner, *p, o, spec, it.index);
+        r = run_one(planner, *p, o, spec, it.index, it.seed);
       } catch (const Error& e) {  // start or goal invalid for this robot model: attempted, unsolved
         r = {{"planner", planner}, {"index", it.index},    {"obstacles", nullptr},
              {"solved", false},    {"valid", false},       {"planning_time_ns", 0},
@@ -386,10 +399,9 @@ int run(const BenchOptions& o) {
              {"reason", e.what()}};
       }
       r["suite"] = spec.name;
-      if (it.task >= 0) {
-        r["task"] = spec.tasks[it.task].name;
-        r["seed"] = o.seed + it.index;
-      }
+      if (it.task >= 0) r["task"] = spec.tasks[it.task].name;
+      if (it.task >= 0 || !is_ompl(planner)) r["seed"] = it.seed;  // OMPL is seeded once per run (--seed)
+      if (it.repeat >= 0 && !is_ompl(planner)) r["repeat"] = it.repeat;
       std::lock_guard<std::mutex> lock(mu);
       results << r.dump() << "\n" << std::flush;
       solved[planner] += r["solved"].get<bool>() && r["valid"].get<bool>();
@@ -415,8 +427,12 @@ int run(const BenchOptions& o) {
     json tasks = json::array();
     for (const auto& t : spec.tasks) tasks.push_back(t.file);
     meta["problems"] = tasks;
-    meta["seeds_per_task"] = o.seeds;
+    meta["seeds_per_task"] = o.seeds < 0 ? 30 : o.seeds;
   }
+  if (spec.tasks.empty() && o.seeds > 1)
+    meta["vcmp_seeds_per_problem"] = std::to_string(o.seeds) +
+                                     " (run k of problem i: seed --seed + i + k * problems in the file; OMPL planners once per problem; "
+                                     "speed-ups compare per-problem means over the successful runs)";
   meta["selection"] = "first " + std::to_string(o.first) + ", limit " + (o.limit > 0 ? std::to_string(o.limit) : std::string("none"));
   meta["robot"] = !spec.tasks.empty() ? "from the problem files" : o.robot.empty() ? "panda (built-in)" : o.robot;
   meta["planners"] = planners;
@@ -466,7 +482,9 @@ const Register bench{
        app.add_flag("--keep-orientation", o->keep_orientation, "plane/line: keep the file's orientation bounds");
        app.add_option("--limit", o->limit, "At most N problems (whole-body suites: N tasks)");
        app.add_option("--first", o->first, "Index of the first problem (whole-body suites: first task)");
-       app.add_option("--seeds", o->seeds, "Whole-body suites: seeds per task")->capture_default_str();
+       app.add_option("--seeds", o->seeds,
+                      "Whole-body suites: seeds per task (default 30); other suites: vcmp runs per problem, each its own seed "
+                      "(default 1; OMPL runs once per problem)");
        app.add_option("--baseline-limit", o->baseline_limit, "OMPL planners only on the first N problems (or seeds per task); 0: all")
            ->capture_default_str();
        app.add_option("--baseline-timeout", o->baseline_timeout, "Seconds per problem for the OMPL planners (default: --timeout)");

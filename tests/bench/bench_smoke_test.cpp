@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -95,6 +96,57 @@ TEST(BenchSmoke, BaselineLimitRunsOmplOnAPrefix) {
   fs::remove_all(dir);
 }
 
+// --seeds N on a Panda suite: N vcmp runs per problem with distinct seeds (run 0 the one-run seed), OMPL once;
+// the report compares per-problem means of vcmp's successful runs (recomputed here from results.jsonl).
+TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
+  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_seeds";
+  fs::remove_all(dir);
+  ASSERT_EQ(run("bench --suite pp --limit 3 --seeds 3 --planners vcmp,ompl --timeout 2 -o " + dir.string()), 0);
+  const auto rs = records(dir);
+  ASSERT_EQ(rs.size(), 12u);  // 3 problems x (3 vcmp runs + 1 OMPL run)
+  std::set<std::uint64_t> seeds;
+  std::map<long, std::vector<double>> vcmp_ms;
+  std::map<long, double> ompl_ms;
+  for (const auto& r : rs) {
+    const long i = r.at("index").get<long>();
+    const bool good = r.at("solved").get<bool>() && r.at("valid").get<bool>();
+    if (r.at("planner") == "vcmp") {
+      const auto seed = r.at("seed").get<std::uint64_t>();
+      seeds.insert(seed);
+      if (r.at("repeat").get<long>() == 0) EXPECT_EQ(seed, 1u + static_cast<std::uint64_t>(i));
+      if (good) vcmp_ms[i].push_back(r.at("planning_time_ns").get<double>());
+    } else {
+      EXPECT_FALSE(r.contains("repeat")) << r.dump();
+      if (good) ompl_ms[i] = r.at("planning_time_ns").get<double>();
+    }
+  }
+  EXPECT_EQ(seeds.size(), 9u);
+  std::vector<double> mine, theirs;
+  for (const auto& [i, t] : ompl_ms)
+    if (vcmp_ms.count(i)) {
+      double sum = 0;
+      for (double v : vcmp_ms[i]) sum += v;
+      mine.push_back(sum / static_cast<double>(vcmp_ms[i].size()));
+      theirs.push_back(t);
+    }
+  std::ifstream in(dir / "summary.json");
+  const auto s = nlohmann::json::parse(in);
+  const auto& rows = s.at("suites").at("pp");
+  bool found = false;
+  for (const auto& row : rows)
+    if (row.at("planner") == "ompl" && row.at("bin") == "all" && !mine.empty()) {
+      found = true;
+      EXPECT_EQ(row.at("both_solved").get<std::size_t>(), mine.size());  // problems, not runs
+      double a = 0, b = 0;
+      for (std::size_t k = 0; k < mine.size(); ++k) a += mine[k], b += theirs[k];
+      EXPECT_NEAR(row.at("speedup_of_reference_mean").get<double>(), b / a, 1e-9 * b / a);
+    }
+  EXPECT_EQ(found, !mine.empty());
+  std::ifstream m(dir / "meta.json");
+  EXPECT_TRUE(nlohmann::json::parse(m).contains("vcmp_seeds_per_problem"));
+  fs::remove_all(dir);
+}
+
 TEST(BenchSmoke, ReproduceScriptQuickMode) {
   const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_quick";
   fs::remove_all(dir);
@@ -115,6 +167,7 @@ TEST(BenchSmoke, BadOptionsExit2) {
   EXPECT_EQ(run("bench --suite plane --planners vcmp,rrt"), 2);
   EXPECT_EQ(run("bench --suite plane --first 1000"), 2);
   EXPECT_EQ(run("bench --suite bimanual --seeds 0"), 2);
+  EXPECT_EQ(run("bench --suite plane --seeds 0"), 2);
   EXPECT_EQ(run("bench --suite humanoid --robot panda"), 2);
   EXPECT_EQ(run("bench --suite plane --meta nokey"), 2);
   EXPECT_EQ(run("bench --suite plane --ompl-interpolation sideways"), 2);

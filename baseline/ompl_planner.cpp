@@ -12,6 +12,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
+#include <ctime>
 
 namespace vcmp::baseline {
 namespace ob = ompl::base;
@@ -264,6 +265,8 @@ planning::PlanResult plan_ompl(const CollisionModel& collision, const Constraint
   planner->setup();
 
   stats = OmplStats{};  // count solve() only
+  timespec c0{}, c1{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
   const auto t0 = std::chrono::steady_clock::now();
   const auto deadline = t0 + std::chrono::duration<double>(settings.timeout);
   const long budget = settings.max_projections;
@@ -271,6 +274,8 @@ planning::PlanResult plan_ompl(const CollisionModel& collision, const Constraint
       [deadline, budget, &stats] { return (budget > 0 && stats.projections >= budget) || std::chrono::steady_clock::now() > deadline; });
   const ob::PlannerStatus status = planner->solve(ptc);
   const auto t1 = std::chrono::steady_clock::now();
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+  stats.cpu_time_ns = (c1.tv_sec - c0.tv_sec) * 1'000'000'000LL + (c1.tv_nsec - c0.tv_nsec);
 
   planning::PlanResult r;
   r.planning_time_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();

@@ -53,6 +53,7 @@ struct OmplStats {
   long validity_checks = 0;      // state validity checks
   long invalid_states = 0;       // of which invalid (collision or outside the joint limits)
   long out_of_bounds = 0;        // of which outside the joint limits
+  std::int64_t cpu_time_ns = 0;  // CPU time of the planning thread in solve() (the interval planning_time_ns times)
 };
 
 /// The constraint stack as OMPL sees it: the stacked hinged residual (ConstraintSet::rows() rows) and its

@@ -14,6 +14,10 @@ A planner with several runs of one problem (`vcmp bench --seeds N` on the Panda 
 one OMPL run) enters with its per-problem time = the mean over its successful runs of that problem; a problem
 counts as solved by it when at least one run succeeded (reference_runs_failed_on_both counts the reference's
 failed runs on the problems compared).
+Records with cpu_time_ns (thread CPU time; vcmp: the whole plan() call, simplification included; OMPL: solve())
+also give cpu_median_ms / cpu_mean_ms per row and the three speed-ups on CPU time (cpu_speedup_* keys). On a loaded
+machine wall time inflates long runs more than short ones (a 0.1 ms run rarely loses the core, a 1 s run loses it
+in proportion to the load), so wall-time ratios between a fast and a slow planner grow with the load.
 """
 import argparse
 import json
@@ -75,14 +79,14 @@ def group_of(r):
     return f"{g}/{r['task']}" if r.get("task") else g
 
 
-def per_problem(records):
-    """index -> (mean planning time in ns over the successful runs, successful runs, runs)."""
+def per_problem(records, key="planning_time_ns"):
+    """index -> (mean of key in ns over the successful runs, successful runs, runs)."""
     by = defaultdict(list)
     for r in records:
         by[r["index"]].append(r)
     out = {}
     for i, rs in by.items():
-        good = [r["planning_time_ns"] for r in rs if ok(r)]
+        good = [r[key] for r in rs if ok(r)]
         out[i] = (sum(good) / len(good) if good else None, len(good), len(rs))
     return out
 
@@ -107,6 +111,10 @@ def summarize(records, reference):
                 row = {"planner": planner, "bin": "all" if b is None else b, "attempted": len(sel), "succeeded": len(good),
                        "success_rate": len(good) / len(sel) if sel else 0.0}
                 row.update(stats([r["planning_time_ns"] / 1e6 for r in good]))
+                has_cpu = bool(good) and all("cpu_time_ns" in r for r in good)
+                if has_cpu:
+                    c = stats([r["cpu_time_ns"] / 1e6 for r in good])
+                    row["cpu_median_ms"], row["cpu_mean_ms"] = c["median_ms"], c["mean_ms"]
                 costs = [r.get("simplified_cost") for r in good if r.get("simplified_cost") is not None]
                 row["mean_simplified_cost"] = sum(costs) / len(costs) if costs else None
                 row["std_simplified_cost"] = std(costs)
@@ -123,6 +131,14 @@ def summarize(records, reference):
                         row["speedup_per_problem_median"] = percentile(sorted(own[i][0] / max(ref[i][0], 1) for i in both), 0.5)
                         row["reference_runs_on_both"] = sum(ref[i][2] for i in both)
                         row["reference_runs_failed_on_both"] = sum(ref[i][2] - ref[i][1] for i in both)
+                        ref_rs = [r for r in groups[(suite, reference)] if ok(r)]
+                        if has_cpu and ref_rs and all("cpu_time_ns" in r for r in ref_rs):
+                            rc, oc = per_problem(groups[(suite, reference)], "cpu_time_ns"), per_problem(rs, "cpu_time_ns")
+                            mine = sorted(oc[i][0] for i in both)
+                            theirs = sorted(rc[i][0] for i in both)
+                            row["cpu_speedup_of_reference_median"] = percentile(mine, 0.5) / max(percentile(theirs, 0.5), 1)
+                            row["cpu_speedup_of_reference_mean"] = (sum(mine) / len(mine)) / max(sum(theirs) / len(theirs), 1)
+                            row["cpu_speedup_per_problem_median"] = percentile(sorted(oc[i][0] / max(rc[i][0], 1) for i in both), 0.5)
                 rows.append(row)
         out["suites"][suite] = rows
     return out
@@ -164,6 +180,18 @@ def report_md(summary, meta):
                          f"{fmt(r['mean_ms'])} | {fmt(r['std_ms'])} | {fmt(r['q1_ms'])} | {fmt(r['median_ms'])} | "
                          f"{fmt(r['q3_ms'])} | {fmt(r['p95_ms'])} | {cost} | {sp} |")
         lines.append("")
+        cpu_rows = [r for r in rows if r["bin"] == "all" and "cpu_median_ms" in r]
+        if cpu_rows:
+            lines += ["Thread CPU time (vcmp: whole plan() call, simplification included; OMPL: solve()):", "",
+                      f"| planner | CPU median ms | CPU mean ms | CPU speed-up of {ref} (median / mean; per-problem median) |",
+                      "|---|---|---|---|"]
+            for r in cpu_rows:
+                sp = "—"
+                if "cpu_speedup_of_reference_median" in r:
+                    sp = (f"{fmt(r['cpu_speedup_of_reference_median'])}x / {fmt(r['cpu_speedup_of_reference_mean'])}x; "
+                          f"{fmt(r['cpu_speedup_per_problem_median'])}x (n={r['both_solved']})")
+                lines.append(f"| {r['planner']} | {fmt(r['cpu_median_ms'])} | {fmt(r['cpu_mean_ms'])} | {sp} |")
+            lines.append("")
     return "\n".join(lines) + "\n"
 
 

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -161,6 +162,12 @@ struct Item {
 
 bool is_ompl(const std::string& planner) { return planner.rfind("ompl", 0) == 0; }
 
+std::int64_t thread_cpu_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000LL + t.tv_nsec;
+}
+
 json run_one(const std::string& planner, const Problem& p, const BenchOptions& o, const SuiteSpec& spec, std::size_t index,
              std::uint64_t seed) {
   json r{{"planner", planner}, {"index", index}, {"obstacles", p.environment ? p.environment->size() : 0}};
@@ -174,7 +181,11 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
     s.max_iterations = 1'000'000'000;  // the timeout is the only limit, as for OMPL
     s.two_stage = planner == "vcmp";
     planning::Planner<simd::Default> pl(p.space<>(), s);
+    // CPU time of the planning thread over the whole plan() call: this also counts the simplification
+    // and the input checks, which planning_time_ns leaves out, so it errs against vcmp.
+    const std::int64_t c0 = thread_cpu_ns();
     res = pl.plan(p.start, p.goal);
+    r["cpu_time_ns"] = thread_cpu_ns() - c0;
 #if defined(VCMP_HAVE_OMPL)
   } else if (is_ompl(planner)) {
     const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);
@@ -194,6 +205,7 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
     const ConstraintSet empty(p.model);
     baseline::OmplStats st;
     res = baseline::plan_ompl(*p.collision, p.constraints ? *p.constraints : empty, p.start, p.goal, s, &st);
+    r["cpu_time_ns"] = st.cpu_time_ns;  // solve() only, the interval of planning_time_ns
     if (constrained)
       r["ompl_stats"] = {{"samples", st.samples},
                          {"sample_draws", st.sample_draws},

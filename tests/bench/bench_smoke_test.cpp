@@ -97,7 +97,8 @@ TEST(BenchSmoke, BaselineLimitRunsOmplOnAPrefix) {
 }
 
 // --seeds N on a Panda suite: N vcmp runs per problem with distinct seeds (run 0 the one-run seed), OMPL once;
-// the report compares per-problem means of vcmp's successful runs (recomputed here from results.jsonl).
+// the report compares per-problem means of vcmp's successful runs, in wall and thread CPU time (recomputed here
+// from results.jsonl).
 TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
   const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_seeds";
   fs::remove_all(dir);
@@ -105,8 +106,8 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
   const auto rs = records(dir);
   ASSERT_EQ(rs.size(), 12u);  // 3 problems x (3 vcmp runs + 1 OMPL run)
   std::set<std::uint64_t> seeds;
-  std::map<long, std::vector<double>> vcmp_ms;
-  std::map<long, double> ompl_ms;
+  std::map<long, std::vector<double>> vcmp_ms, vcmp_cpu;
+  std::map<long, double> ompl_ms, ompl_cpu;
   for (const auto& r : rs) {
     const long i = r.at("index").get<long>();
     const bool good = r.at("solved").get<bool>() && r.at("valid").get<bool>();
@@ -115,19 +116,30 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
       seeds.insert(seed);
       if (r.at("repeat").get<long>() == 0) EXPECT_EQ(seed, 1u + static_cast<std::uint64_t>(i));
       if (good) vcmp_ms[i].push_back(r.at("planning_time_ns").get<double>());
+      if (good) vcmp_cpu[i].push_back(r.at("cpu_time_ns").get<double>());
+      EXPECT_GT(r.at("cpu_time_ns").get<double>(), 0) << r.dump();
     } else {
       EXPECT_FALSE(r.contains("repeat")) << r.dump();
       if (good) ompl_ms[i] = r.at("planning_time_ns").get<double>();
+      if (good) ompl_cpu[i] = r.at("cpu_time_ns").get<double>();
+      // one thread over the same interval: CPU time within wall time (plus clock granularity)
+      EXPECT_GT(r.at("cpu_time_ns").get<double>(), 0) << r.dump();
+      EXPECT_LE(r.at("cpu_time_ns").get<double>(), r.at("planning_time_ns").get<double>() + 1e5) << r.dump();
     }
   }
   EXPECT_EQ(seeds.size(), 9u);
-  std::vector<double> mine, theirs;
+  std::vector<double> mine, theirs, mine_cpu, theirs_cpu;
+  auto mean = [](const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return sum / static_cast<double>(v.size());
+  };
   for (const auto& [i, t] : ompl_ms)
     if (vcmp_ms.count(i)) {
-      double sum = 0;
-      for (double v : vcmp_ms[i]) sum += v;
-      mine.push_back(sum / static_cast<double>(vcmp_ms[i].size()));
+      mine.push_back(mean(vcmp_ms[i]));
       theirs.push_back(t);
+      mine_cpu.push_back(mean(vcmp_cpu[i]));
+      theirs_cpu.push_back(ompl_cpu[i]);
     }
   std::ifstream in(dir / "summary.json");
   const auto s = nlohmann::json::parse(in);
@@ -140,6 +152,8 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
       double a = 0, b = 0;
       for (std::size_t k = 0; k < mine.size(); ++k) a += mine[k], b += theirs[k];
       EXPECT_NEAR(row.at("speedup_of_reference_mean").get<double>(), b / a, 1e-9 * b / a);
+      const double cpu = mean(theirs_cpu) / mean(mine_cpu);
+      EXPECT_NEAR(row.at("cpu_speedup_of_reference_mean").get<double>(), cpu, 1e-9 * cpu);
     }
   EXPECT_EQ(found, !mine.empty());
   std::ifstream m(dir / "meta.json");

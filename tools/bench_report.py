@@ -182,7 +182,8 @@ def report_md(summary, meta):
         lines.append("")
         cpu_rows = [r for r in rows if r["bin"] == "all" and "cpu_median_ms" in r]
         if cpu_rows:
-            lines += ["Thread CPU time (vcmp: whole plan() call, simplification included; OMPL: solve()):", "",
+            lines += ["Thread CPU time (vcmp: the whole plan() call, simplification included unless run with --set simplify=false; "
+                      "OMPL: solve()):", "",
                       f"| planner | CPU median ms | CPU mean ms | CPU speed-up of {ref} (median / mean; per-problem median) |",
                       "|---|---|---|---|"]
             for r in cpu_rows:

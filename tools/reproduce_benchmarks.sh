@@ -53,18 +53,20 @@ if [ $quick = 1 ]; then
   )
 else
   # Most important first. OMPL: 10 s per plane/line problem; maze and whole-body 30 s on a documented prefix
-  # (--baseline-limit), orientation-held suites on the first 20 (OMPL fails most of them; budget).
+  # (--baseline-limit). maze-seeds10: vcmp 10 seeds per problem on the first 20 maze problems (OMPL once each),
+  # without simplification so that vcmp's cpu_time_ns covers planning only (docs/benchmarks.md).
   runs=(
     "plane-builtin|--suite plane --timeout 10|ompl,ompl-vcmp-projection|"
     "maze-builtin|--suite maze --timeout 5|ompl|--baseline-timeout 30 --baseline-limit 20"
+    "maze-seeds10|--suite maze --limit 20 --seeds 10 --timeout 3 --set simplify=false|ompl|--baseline-timeout 30 --baseline-limit 20"
     "bimanual|--suite bimanual --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 3"
     "humanoid|--suite humanoid --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 2"
     "plane-spherized|--suite plane --timeout 10 ${spherized[*]}|ompl|"
     "pp-builtin|--suite pp --timeout 10|ompl|"
     "lp-builtin|--suite lp --timeout 10|ompl|"
     "plane_ko-builtin|--suite plane --keep-orientation --timeout 10|ompl|--baseline-limit 20"
-    "ppo-builtin|--suite ppo --timeout 10|ompl|--baseline-limit 20"
-    "lpo-builtin|--suite lpo --timeout 10|ompl|--baseline-limit 20"
+    "ppo-builtin|--suite ppo --timeout 10|ompl|"
+    "lpo-builtin|--suite lpo --timeout 10|ompl|"
     "maze-spherized|--suite maze --timeout 5 ${spherized[*]}||"
   )
 fi

@@ -119,8 +119,9 @@ inline void set_lane(V& v, int i, Scalar<V> s) {
 }
 
 // ---- arithmetic -------------------------------------------------------------------------
-// xsimd 8 has no AVX-512 fma/fnma kernels (its generic ones rely on contraction, and fnma
-// negates first), so 16 lanes use the intrinsics.
+// xsimd's generic fma/fnma for batch<float, avx2 / avx512f> are a*b+c, fused only where the
+// compiler contracts (GCC does, Clang 14 does not across inlined calls), so 16 and 8 lanes use the
+// intrinsics. Inside this namespace calls are qualified (simd::fma): unqualified, ADL picks xsimd's.
 template <class V>
 inline V fma(const V& a, const V& b, const V& c) {
   if constexpr (is_scalar<V>) {
@@ -128,6 +129,9 @@ inline V fma(const V& a, const V& b, const V& c) {
   } else {
 #if defined(__AVX512F__)
     if constexpr (width<V> == 16) return V(_mm512_fmadd_ps(a, b, c));
+#endif
+#if defined(__FMA__)
+    if constexpr (width<V> == 8) return V(_mm256_fmadd_ps(a, b, c));
 #endif
     return xsimd::fma(a, b, c);
   }
@@ -140,6 +144,9 @@ inline V fnma(const V& a, const V& b, const V& c) {
   } else {
 #if defined(__AVX512F__)
     if constexpr (width<V> == 16) return V(_mm512_fnmadd_ps(a, b, c));
+#endif
+#if defined(__FMA__)
+    if constexpr (width<V> == 8) return V(_mm256_fnmadd_ps(a, b, c));
 #endif
     return xsimd::fnma(a, b, c);
   }
@@ -174,7 +181,7 @@ inline V max(const V& a, const V& b) {
 }
 template <class V>
 inline V clamp(const V& a, const V& lo, const V& hi) {
-  return min(max(a, lo), hi);
+  return simd::min(simd::max(a, lo), hi);
 }
 namespace detail {
 /// sin and cos of (k pi/2 + r) from sr = sin r and cr = cos r, for integral k: a swap where k is
@@ -253,11 +260,12 @@ inline std::pair<V, V> sincos(const V& a) {
 #endif
         k = xsimd::nearbyint(k);
     }
-    V r = fnma(k, V(1.57079637f), a);  // pi/2 in two parts (Cody-Waite)
-    r = fnma(k, V(-4.37113883e-8f), r);
+    V r = simd::fnma(k, V(1.57079637f), a);  // pi/2 in two parts (Cody-Waite)
+    r = simd::fnma(k, V(-4.37113883e-8f), r);
     const V u = r * r;
-    const V sr = fma(r * u, fma(fma(V(-1.95828557e-4f), u, V(8.33272468e-3f)), u, V(-0.166666642f)), r);
-    const V cr = fma(u * u, fma(fma(V(2.45428964e-5f), u, V(-1.38882792e-3f)), u, V(0.0416666642f)), fnma(V(0.5f), u, V(1)));
+    const V sr = simd::fma(r * u, simd::fma(simd::fma(V(-1.95828557e-4f), u, V(8.33272468e-3f)), u, V(-0.166666642f)), r);
+    const V cr =
+        simd::fma(u * u, simd::fma(simd::fma(V(2.45428964e-5f), u, V(-1.38882792e-3f)), u, V(0.0416666642f)), simd::fnma(V(0.5f), u, V(1)));
     return detail::quadrant(k, sr, cr);
   }
 }

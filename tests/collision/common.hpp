@@ -41,7 +41,10 @@ inline std::array<double, 4> random_quaternion(std::mt19937& rng) {
   std::normal_distribution<double> n(0, 1);
   std::array<double, 4> q;
   double s = 0;
-  for (double& v : q) s += (v = n(rng)) * v;
+  for (double& v : q) {
+    v = n(rng);
+    s += v * v;
+  }
   s = std::sqrt(s);
   for (double& v : q) v /= s;
   return q;

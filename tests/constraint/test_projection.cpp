@@ -527,5 +527,121 @@ TEST(Projection, SparseStackedStepEqualsDenseStep) {
   }
 }
 
+// The stacked InnerLM step (J J^T four dot products at a time, J^T x four columns at a time, the
+// factor's rows in groups) equals, bit for bit, the same step written with one sum at a time: each
+// entry of J J^T by dot_over_columns, J^T x column by column, the dense solve_spd (which visits the
+// factor's structural zeros too: adding their zero products changes no value). Digit stack and the
+// bimanual pair (one constraint); double, 1 and 16 lanes. Not 8 lanes on an AVX-512 build: there
+// xsimd's fma for the AVX2 batch is a multiply and an add that the compiler may or may not contract,
+// depending on the surrounding code, so no two ways of writing a sum need agree bit for bit.
+template <class V>
+void stacked_step_equals_one_sum_at_a_time() {
+  for (int which : {2, 3}) {
+    const auto& p = problem(which);
+    const ConstraintSet& set = *p.set;
+    const int n = set.dof(), k = set.rows();
+    const std::size_t m = set.size();
+    ProjectionScratch<V> s(set);
+    ProjectionSettings st;
+    st.damping = 1e-3;
+    for (int trial = 0; trial < 3; ++trial) {
+      const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 190 + trial);
+      const auto q = testing::pack<V>(seeds, 0);
+      forward_kinematics(*set.model(), q.data(), *s.eval.kin);
+      int row = 0;
+      std::vector<int> first(m);
+      for (std::size_t c = 0; c < m; ++c) {
+        first[c] = row;
+        evaluate(set, set[c], q.data(), s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n);
+        row += set[c].rows;
+      }
+      const V* J = s.J.data();
+      std::vector<V> A(static_cast<std::size_t>(k) * k, V(0)), b(k);
+      for (std::size_t a = 0; a < m; ++a)
+        for (std::size_t c = 0; c <= a; ++c)
+          for (int i = 0; i < set[a].rows; ++i)
+            for (int j = 0; j < (c == a ? i + 1 : set[c].rows); ++j)
+              A[(first[a] + i) * k + first[c] + j] =
+                  detail::dot_over_columns(J + (first[a] + i) * n, J + (first[c] + j) * n, s.pair_runs[a * m + c]);
+      for (int i = 0; i < k; ++i) {
+        A[i * k + i] = A[i * k + i] + lift<V>(st.damping);
+        b[i] = s.e[i];
+      }
+      solve_spd(A.data(), b.data(), k);
+      std::vector<V> want(n, V(0));
+      for (std::size_t a = 0; a < m; ++a)
+        for (int col : set[a].cols) {
+          V acc = want[col];
+          for (int i = 0; i < set[a].rows; ++i) acc = simd::fma(J[(first[a] + i) * n + col], b[first[a] + i], acc);
+          want[col] = acc;
+        }
+      detail::projection_step(set, st, 0, m, n, s.e.data(), s.J.data(), s);
+      for (int c = 0; c < n; ++c)
+        for (int l = 0; l < simd::width<V>; ++l)
+          EXPECT_EQ(simd::lane(s.dq[c], l), simd::lane(want[c], l)) << p.name << " column " << c << " lane " << l;
+    }
+  }
+}
+
+TEST(Projection, StackedStepEqualsOneSumAtATime) {
+  stacked_step_equals_one_sum_at_a_time<double>();
+  stacked_step_equals_one_sum_at_a_time<simd::Lanes<1>>();
+#if defined(__AVX512F__)
+  stacked_step_equals_one_sum_at_a_time<simd::Lanes<16>>();
+#endif
+}
+
+// The CoM constraint's rows (body centres kept from the residual, x and y rows only, written as
+// zeros when the CoM is inside the polygon in every lane) equal the hinge matrix times the
+// kinematics' com_jacobian, exactly; polygons the CoM is outside of, inside of, and on the edge of.
+template <class V>
+void com_rows_equal_com_jacobian() {
+  using S = simd::Scalar<V>;
+  const auto& p = problem(3);
+  const auto model = p.set->model_ptr();
+  const int n = model->dof_count();
+  const std::vector<std::vector<std::array<double, 2>>> polygons = {
+      {{-10, -10}, {10, -10}, {10, 10}, {-10, 10}},                                             // inside in every lane
+      {{2.0, 2.0}, {2.1, 2.0}, {2.1, 2.1}, {2.0, 2.1}},                                         // outside in every lane
+      {{-0.01149, -0.03797}, {-0.01149, 0.00203}, {-0.07149, 0.00203}, {-0.07149, -0.03797}}};  // the problems' support
+  for (const auto& poly : polygons) {
+    ConstraintSet set(model);
+    set.add_com_polygon("com", poly);
+    EvalScratch<V> s(set);
+    std::vector<V> e(2), J(2 * n, V(1)), jc(3 * n);
+    int outside_lanes = 0;
+    for (int trial = 0; trial < 4; ++trial) {
+      const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 290 + trial);
+      const auto q = testing::pack<V>(seeds, 0);
+      forward_kinematics(*model, q.data(), *s.kin);
+      evaluate_residual(set, 0, q.data(), s, e.data());
+      evaluate_jacobian(set, 0, q.data(), s, J.data());
+      const EvalCache<V>& k = s.cache[0];
+      com_jacobian(*model, *s.kin, jc.data());
+      const V on = k.on, interior = k.interior, ux = k.ux, uy = k.uy;
+      const V a00 = on * (V(S(1)) - interior * ux * ux), a01 = -on * interior * ux * uy, a11 = on * (V(S(1)) - interior * uy * uy);
+      for (int l = 0; l < simd::width<V>; ++l) outside_lanes += simd::lane(on, l) > 0;
+      for (int col = 0; col < n; ++col) {
+        const V r0 = simd::fma(a00, jc[col], a01 * jc[n + col]);
+        const V r1 = simd::fma(a01, jc[col], a11 * jc[n + col]);
+        for (int l = 0; l < simd::width<V>; ++l) {
+          EXPECT_EQ(simd::lane(J[col], l), simd::lane(r0, l)) << "column " << col << " lane " << l;
+          EXPECT_EQ(simd::lane(J[n + col], l), simd::lane(r1, l)) << "column " << col << " lane " << l;
+        }
+      }
+    }
+    if (poly[0][0] == -10) EXPECT_EQ(outside_lanes, 0);
+    if (poly[0][0] == 2.0) EXPECT_EQ(outside_lanes, 4 * simd::width<V>);
+  }
+}
+
+TEST(Projection, ComRowsEqualComJacobian) {
+  com_rows_equal_com_jacobian<double>();
+  com_rows_equal_com_jacobian<simd::Lanes<1>>();
+#if defined(__AVX512F__)
+  com_rows_equal_com_jacobian<simd::Lanes<16>>();
+#endif
+}
+
 }  // namespace
 }  // namespace vcmp

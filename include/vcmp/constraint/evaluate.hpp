@@ -29,9 +29,16 @@ struct EvalScratch {
   std::optional<KinematicsData<V>> kin;
   std::vector<V> ja, jb, value, juser;
   std::vector<EvalCache<V>> cache;  // per constraint of the set (evaluate_residual -> evaluate_jacobian)
+  // CoM constraints: each body's centre of mass in the world (the residual's, reused by the
+  // Jacobian) and the sub-tree moments of the Jacobian.
+  std::vector<Vec3<V>> com_p, moment;
   explicit EvalScratch(const ConstraintSet& set) {
     const int nd = set.dof();
-    if (set.model()) kin.emplace(*set.model());
+    if (set.model()) {
+      kin.emplace(*set.model());
+      com_p.resize(set.model()->bodies.size());
+      moment.resize(set.model()->bodies.size());
+    }
     ja.assign(6 * nd, V(0));
     jb.assign(6 * nd, V(0));
     value.assign(std::max(set.max_rows(), 6), V(0));
@@ -215,10 +222,20 @@ void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const
   }
 }
 
+/// The residual's centre of mass: centre_of_mass()'s sum, keeping each body's centre in s.com_p.
 template <class V>
-void com_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, EvalCache<V>& k) {
+void com_residual(const Model& m, const Constraint& c, EvalScratch<V>& s, EvalCache<V>& k) {
   using S = simd::Scalar<V>;
-  const Vec3<V> cm = centre_of_mass(m, kin);
+  const KinematicsData<V>& kin = *s.kin;
+  Vec3<V> cm{V(0), V(0), V(0)};
+  for (int b = 0; b < m.body_count(); ++b) {
+    const Body& body = m.bodies[b];
+    if (body.mass == 0) continue;
+    const Vec3<V> p = apply(kin.body_pose[b], lift<V>(body.com));
+    s.com_p[b] = p;
+    const V w = lift<V>(body.mass / m.total_mass);
+    cm = {simd::fma(w, p.x, cm.x), simd::fma(w, p.y, cm.y), simd::fma(w, p.z, cm.z)};
+  }
   const int n = static_cast<int>(c.polygon.size());
   V best = V(S(1e30)), px = V(0), py = V(0), ux = V(0), uy = V(0), interior = V(0);
   auto outside = simd::mask_false<V>();
@@ -249,15 +266,59 @@ void com_residual(const Model& m, const Constraint& c, const KinematicsData<V>& 
   k.uy = uy;
 }
 
+/// The two rows of a CoM constraint: com_jacobian()'s x and y rows (its arithmetic, from the body
+/// centres the residual left in s.com_p; the z row is not needed), times the hinge's d(c - p)/dc.
+/// Inside the polygon in every lane the rows are zero (written directly; they may differ from the
+/// products by the sign of a zero only, which no sum, product or step distinguishes).
 template <class V>
 void com_jacobian_rows(const Model& m, EvalScratch<V>& s, const EvalCache<V>& k, V* J) {
   using S = simd::Scalar<V>;
   const int nd = m.dof_count();
-  com_jacobian(m, *s.kin, s.ja.data());
+  if (!simd::any(k.on > V(0))) {
+    for (int col = 0; col < 2 * nd; ++col) J[col] = V(0);
+    return;
+  }
+  const KinematicsData<V>& kin = *s.kin;
+  V* jc = s.ja.data();
+  for (int i = 0; i < 2 * nd; ++i) jc[i] = V(0);
+  // Sub-tree mass-weighted centres: column of joint b is axis_b x (c_sub(b) - o_b) * m_sub(b) / M.
+  auto& moment = s.moment;
+  for (auto& v : moment) v = {V(0), V(0), V(0)};
+  for (int b = m.body_count() - 1; b >= 0; --b) {
+    const Body& body = m.bodies[b];
+    if (body.mass != 0) {
+      const Vec3<V>& p = s.com_p[b];
+      const V w = lift<V>(body.mass);
+      moment[b] = {simd::fma(w, p.x, moment[b].x), simd::fma(w, p.y, moment[b].y), simd::fma(w, p.z, moment[b].z)};
+    }
+    if (body.parent >= 0) moment[body.parent] = moment[body.parent] + moment[b];
+  }
+  for (int b = 0; b < m.body_count(); ++b) {
+    const Body& body = m.bodies[b];
+    if (body.type == JointType::Root || body.subtree_mass == 0) continue;
+    const Transform<V>& t = kin.body_pose[b];
+    const Vec3<V> axis = column(t, 2);
+    const V kk = lift<V>(body.multiplier / m.total_mass);
+    const int c = body.dof;
+    V vx, vy;
+    if (body.type == JointType::Revolute) {
+      const V ms = lift<V>(body.subtree_mass);
+      const Vec3<V> o = translation(t);
+      const Vec3<V> v =
+          cross(axis, Vec3<V>{simd::fnma(ms, o.x, moment[b].x), simd::fnma(ms, o.y, moment[b].y), simd::fnma(ms, o.z, moment[b].z)});
+      vx = v.x;
+      vy = v.y;
+    } else {
+      const Vec3<V> v = lift<V>(body.subtree_mass) * axis;
+      vx = v.x;
+      vy = v.y;
+    }
+    jc[c] = simd::fma(kk, vx, jc[c]);
+    jc[nd + c] = simd::fma(kk, vy, jc[nd + c]);
+  }
   // d(c - p)/dc = I - u u^T on an edge's interior, I at a vertex, 0 inside.
   const V on = k.on, interior = k.interior, ux = k.ux, uy = k.uy;
   const V a00 = on * (V(S(1)) - interior * ux * ux), a01 = -on * interior * ux * uy, a11 = on * (V(S(1)) - interior * uy * uy);
-  const V* jc = s.ja.data();
   for (int col = 0; col < nd; ++col) {
     J[col] = simd::fma(a00, jc[col], a01 * jc[nd + col]);
     J[nd + col] = simd::fma(a01, jc[col], a11 * jc[nd + col]);
@@ -297,7 +358,7 @@ void residual_values(const ConstraintSet& set, const Constraint& c, EvalScratch<
       pose_residual(*set.model(), c, *s.kin, k);
       break;
     case ConstraintType::ComPolygon:
-      com_residual(*set.model(), c, *s.kin, k);
+      com_residual(*set.model(), c, s, k);
       break;
     case ConstraintType::Distance:
       distance_residual(*set.model(), c, *s.kin, k);

@@ -63,12 +63,14 @@ class ProjectionScratch {
   // Stacked InnerLM step on several constraints: the Cholesky factor of J J^T is computed on its
   // structural non-zeros only (fill-in included; on Digit the hands share no column with the feet,
   // so their rows skip those). `chol` holds, per column j, the columns k < j of row j's non-zeros,
-  // then the count of rows i > j with L(i, j) != 0 and for each the row and the k < j where both
-  // rows are non-zero; `fwd` / `back` the non-zeros of each row / column for the two triangular
-  // solves. Every index list is stored as runs of consecutive indices: the count of runs, then
-  // begin, end of each (detail::append_runs). Rows stay in the set's order (`order`, `order_start`, `order_row` map
-  // positions to constraints and rows of J), so every non-trivial operation is the dense
-  // factorization's, in the same order: the same result. Empty when the set has one constraint.
+  // then the rows i > j with L(i, j) != 0 in groups of consecutive rows that share the k < j where
+  // both rows are non-zero: the count of groups, and for each the count of rows, the rows, those k
+  // (the solve runs four rows of a group at a time). `fwd` / `back` hold the non-zeros of each row /
+  // column for the two triangular solves. Every index list is stored as runs of consecutive
+  // indices: the count of runs, then begin, end of each (detail::append_runs). Rows stay in the
+  // set's order (`order`, `order_start`, `order_row` map positions to constraints and rows of J), so
+  // every non-trivial operation is the dense factorization's, in the same order: the same result.
+  // Empty when the set has one constraint.
   std::vector<int> order, order_start, order_row, chol, fwd, back;
   bool J_clean = false;  // s.J holds the stacked layout, zero outside each constraint's columns
   // Statistics of the last project() call.

@@ -77,12 +77,19 @@ void sparse_cholesky_program(const ConstraintSet& set, ProjectionScratch<V>& s) 
     std::vector<int> rows;
     for (int i = j + 1; i < k; ++i)
       if (nz[i * k + j]) rows.push_back(i);
-    s.chol.push_back(static_cast<int>(rows.size()));
+    // Rows whose k < j non-zeros shared with row j are the same form a group (one index list).
+    std::vector<std::pair<std::vector<int>, std::vector<int>>> groups;  // rows, the columns both use
     for (int i : rows) {
       std::vector<int> both;
       for (int c : diag)
         if (nz[i * k + c]) both.push_back(c);
-      s.chol.push_back(i);
+      if (groups.empty() || groups.back().second != both) groups.push_back({{}, both});
+      groups.back().first.push_back(i);
+    }
+    s.chol.push_back(static_cast<int>(groups.size()));
+    for (const auto& [members, both] : groups) {
+      s.chol.push_back(static_cast<int>(members.size()));
+      s.chol.insert(s.chol.end(), members.begin(), members.end());
       append_runs(s.chol, both);
     }
   }
@@ -113,13 +120,38 @@ void sparse_cholesky_solve(V* A, V* b, int k, const ProjectionScratch<V>& s) {
       for (int t = p[0]; t < p[1]; ++t) d = simd::fnma(Aj[t], Aj[t], d);
     const V inv = V(S(1)) / simd::sqrt(simd::max(d, tiny));
     Aj[j] = inv;  // 1 / L_jj
-    const int nr = *p++;
-    for (int r = 0; r < nr; ++r) {
-      V* Ai = A + *p++ * k;
-      V acc = Ai[j];
-      for (int nb = *p++; nb > 0; --nb, p += 2)
-        for (int t = p[0]; t < p[1]; ++t) acc = simd::fnma(Ai[t], Aj[t], acc);
-      Ai[j] = acc * inv;
+    for (int ng = *p++; ng > 0; --ng) {
+      const int g = *p++;
+      const int* rows = p;
+      p += g;
+      const int* runs = p;
+      const int nb = *runs;
+      p += 1 + 2 * nb;
+      // Four rows at a time: independent sums in flight, each in the order of the one-row loop.
+      int r = 0;
+      for (; r + 4 <= g; r += 4) {
+        V *A0 = A + rows[r] * k, *A1 = A + rows[r + 1] * k, *A2 = A + rows[r + 2] * k, *A3 = A + rows[r + 3] * k;
+        V a0 = A0[j], a1 = A1[j], a2 = A2[j], a3 = A3[j];
+        for (const int* q = runs + 1; q != p; q += 2)
+          for (int t = q[0]; t < q[1]; ++t) {
+            const V x = Aj[t];
+            a0 = simd::fnma(A0[t], x, a0);
+            a1 = simd::fnma(A1[t], x, a1);
+            a2 = simd::fnma(A2[t], x, a2);
+            a3 = simd::fnma(A3[t], x, a3);
+          }
+        A0[j] = a0 * inv;
+        A1[j] = a1 * inv;
+        A2[j] = a2 * inv;
+        A3[j] = a3 * inv;
+      }
+      for (; r < g; ++r) {
+        V* Ai = A + rows[r] * k;
+        V acc = Ai[j];
+        for (const int* q = runs + 1; q != p; q += 2)
+          for (int t = q[0]; t < q[1]; ++t) acc = simd::fnma(Ai[t], Aj[t], acc);
+        Ai[j] = acc * inv;
+      }
     }
   }
   const int* f = s.fwd.data();
@@ -201,6 +233,78 @@ V dot_over_columns(const V* a, const V* b, const std::vector<int>& runs) {
   return acc;
 }
 
+/// out[j] = dot_over_columns(Ji, Jc + j * n, runs) for j in [0, jn): the rows of Jc (stride n) four,
+/// then two, then one at a time, so up to four independent sums are in flight (one sum alone waits
+/// for each fma's latency); each sum still runs over the columns in increasing order from zero, so
+/// every value is dot_over_columns' own.
+template <class V>
+VCMP_INLINE void row_dots(const V* Ji, const V* Jc, int n, int jn, const std::vector<int>& runs, V* out) {
+  const int* r0 = runs.data();
+  const int* r1 = r0 + runs.size();
+  int j = 0;
+  for (; j + 4 <= jn; j += 4) {
+    const V *J0 = Jc + j * n, *J1 = J0 + n, *J2 = J1 + n, *J3 = J2 + n;
+    V a0 = V(0), a1 = V(0), a2 = V(0), a3 = V(0);
+    for (const int* r = r0; r != r1; r += 2)
+      for (int col = r[0]; col < r[1]; ++col) {
+        const V x = Ji[col];
+        a0 = simd::fma(x, J0[col], a0);
+        a1 = simd::fma(x, J1[col], a1);
+        a2 = simd::fma(x, J2[col], a2);
+        a3 = simd::fma(x, J3[col], a3);
+      }
+    out[j] = a0;
+    out[j + 1] = a1;
+    out[j + 2] = a2;
+    out[j + 3] = a3;
+  }
+  if (j + 2 <= jn) {
+    const V *J0 = Jc + j * n, *J1 = J0 + n;
+    V a0 = V(0), a1 = V(0);
+    for (const int* r = r0; r != r1; r += 2)
+      for (int col = r[0]; col < r[1]; ++col) {
+        const V x = Ji[col];
+        a0 = simd::fma(x, J0[col], a0);
+        a1 = simd::fma(x, J1[col], a1);
+      }
+    out[j] = a0;
+    out[j + 1] = a1;
+    j += 2;
+  }
+  if (j < jn) out[j] = dot_over_columns(Ji, Jc + j * n, runs);
+}
+
+/// dq[col] += sum over i of Ja[i * n + col] * x[i] (i in increasing order) for the columns `cols`,
+/// four columns at a time (independent sums in flight; each column's sum in the same order).
+template <class V>
+VCMP_INLINE void add_transposed(const V* Ja, int rows, int n, const V* x, const std::vector<int>& cols, V* dq) {
+  const int nc = static_cast<int>(cols.size());
+  const int* cl = cols.data();
+  int t = 0;
+  for (; t + 4 <= nc; t += 4) {
+    const int c0 = cl[t], c1 = cl[t + 1], c2 = cl[t + 2], c3 = cl[t + 3];
+    V a0 = dq[c0], a1 = dq[c1], a2 = dq[c2], a3 = dq[c3];
+    for (int i = 0; i < rows; ++i) {
+      const V* Ji = Ja + i * n;
+      const V xi = x[i];
+      a0 = simd::fma(Ji[c0], xi, a0);
+      a1 = simd::fma(Ji[c1], xi, a1);
+      a2 = simd::fma(Ji[c2], xi, a2);
+      a3 = simd::fma(Ji[c3], xi, a3);
+    }
+    dq[c0] = a0;
+    dq[c1] = a1;
+    dq[c2] = a2;
+    dq[c3] = a3;
+  }
+  for (; t < nc; ++t) {
+    const int col = cl[t];
+    V acc = dq[col];
+    for (int i = 0; i < rows; ++i) acc = simd::fma(Ja[i * n + col], x[i], acc);
+    dq[col] = acc;
+  }
+}
+
 /// dq = step for the residual e and Jacobian J (row-major, n columns) of constraints [first, last)
 /// of the set, their rows stacked in order.
 template <class V>
@@ -225,14 +329,9 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
           for (std::size_t pc = 0; pc <= pa; ++pc) {
             const int c = s.order[pc], rc = s.order_start[pc];
             const std::vector<int>& runs = s.pair_runs[a * m + c];
-            for (int i = 0; i < set[a].rows; ++i) {
-              const V* Ji = J + row[ra + i] * n;
-              const int jn = c == a ? i + 1 : set[c].rows;
-              for (int j = 0; j < jn; ++j) {
-                const V* Jj = J + row[rc + j] * n;
-                A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, runs);
-              }
-            }
+            // The rows of one constraint are consecutive rows of J.
+            for (int i = 0; i < set[a].rows; ++i)
+              row_dots(J + row[ra + i] * n, J + row[rc] * n, n, c == a ? i + 1 : set[c].rows, runs, A + (ra + i) * k + rc);
           }
         }
         for (int i = 0; i < k; ++i) {
@@ -243,11 +342,7 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
         for (int c = 0; c < n; ++c) dq[c] = V(0);
         for (std::size_t pa = 0; pa < m; ++pa) {
           const int a = s.order[pa], ra = s.order_start[pa];
-          for (int col : s.cols[a]) {
-            V acc = dq[col];
-            for (int i = 0; i < set[a].rows; ++i) acc = simd::fma(J[row[ra + i] * n + col], b[ra + i], acc);
-            dq[col] = acc;
-          }
+          add_transposed(J + row[ra] * n, set[a].rows, n, b + ra, s.cols[a], dq);
         }
         break;
       }
@@ -257,14 +352,8 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
         int rc = 0;
         for (std::size_t c = first; c <= a; rc += set[c].rows, ++c) {
           const std::vector<int>& runs = s.pair_runs[a * m + c];
-          for (int i = 0; i < set[a].rows; ++i) {
-            const V* Ji = J + (ra + i) * n;
-            const int jn = c == a ? i + 1 : set[c].rows;
-            for (int j = 0; j < jn; ++j) {
-              const V* Jj = J + (rc + j) * n;
-              A[(ra + i) * k + rc + j] = dot_over_columns(Ji, Jj, runs);
-            }
-          }
+          for (int i = 0; i < set[a].rows; ++i)
+            row_dots(J + (ra + i) * n, J + rc * n, n, c == a ? i + 1 : set[c].rows, runs, A + (ra + i) * k + rc);
         }
       }
       for (int i = 0; i < k; ++i) {
@@ -274,12 +363,7 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
       solve_spd(A, b, k);
       for (int c = 0; c < n; ++c) dq[c] = V(0);
       ra = 0;
-      for (std::size_t a = first; a < last; ra += set[a].rows, ++a)
-        for (int col : s.cols[a]) {
-          V acc = dq[col];
-          for (int i = 0; i < set[a].rows; ++i) acc = simd::fma(J[(ra + i) * n + col], b[ra + i], acc);
-          dq[col] = acc;
-        }
+      for (std::size_t a = first; a < last; ra += set[a].rows, ++a) add_transposed(J + ra * n, set[a].rows, n, b + ra, s.cols[a], dq);
       break;
     }
     case ProjectionMethod::OuterLM: {

@@ -511,3 +511,56 @@ TEST(RobotProblems, PlaneEndpointsCertifiedInFloat) {
   EXPECT_GE(certified, total - 3);
   EXPECT_EQ(double_checks, total - certified);
 }
+
+// The direct edge start -> goal (PlannerSettings::direct_edge) before the first sample: on the plane
+// sample's problems without cubes it solves the problem in one edge (one iteration, one node added);
+// where it fails, nothing else changes (make_edge draws no random numbers): the same iterations,
+// nodes and path as without it. Both paths pass the independent checks.
+TEST(RobotProblems, DirectEdgeFirst) {
+  int direct = 0, same = 0, total = 0;
+  for (int index : {0, 1, 2, 4, 5, 6, 9, 30, 46, 52}) {
+    planning::PlanResult r[2];
+    for (int k = 0; k < 2; ++k) {
+      const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
+                               R"(plane_problems_sample.json", "index": )" + std::to_string(index) + R"(}})";
+      const Problem p =
+          load_problem_string(text, "import.json", kExamples, {"time_limit=30", "direct_edge=" + std::string(k == 0 ? "false" : "true")});
+      r[k] = plan(p);
+      expect_valid(p, r[k]);
+      EXPECT_EQ(r[k].stats.direct_edges, k);
+    }
+    ++total;
+    if (r[1].iterations == 1 && r[1].nodes == 3) {
+      ++direct;
+    } else {
+      EXPECT_EQ(r[1].iterations, r[0].iterations) << "problem " << index;
+      EXPECT_EQ(r[1].nodes, r[0].nodes) << "problem " << index;
+      EXPECT_EQ(r[1].path, r[0].path) << "problem " << index;
+      ++same;
+    }
+    if (index < 10) EXPECT_EQ(r[1].nodes, 3u) << "problem " << index << " (no cubes)";
+  }
+  std::printf("direct edge solved %d of %d, the other %d unchanged\n", direct, total, same);
+}
+
+// connect_direct (off by default: no gain measured, docs/problem.md): connect's first step tries the
+// whole edge to the other tree's node (1), keeping its valid prefix too (2). The paths stay valid.
+TEST(RobotProblems, ConnectDirectPathsValid) {
+  for (int mode : {1, 2}) {
+    long long_edges = 0;
+    for (int index : {30, 46, 52}) {
+      const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
+                               R"(plane_problems_sample.json", "index": )" + std::to_string(index) + R"(}})";
+      const Problem p = load_problem_string(text, "import.json", kExamples,
+                                            {"time_limit=30", "direct_edge=false", "connect_direct=" + std::to_string(mode)});
+      const auto r = plan(p);
+      expect_valid(p, r);
+      long_edges += r.stats.long_edges;
+    }
+    EXPECT_GT(long_edges, 0) << "mode " << mode;
+  }
+  EXPECT_THROW(load_problem_string(
+                   R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + R"(plane_problems_sample.json", "index": 0}})",
+                   "import.json", kExamples, {"connect_direct=3"}),
+               Error);
+}

@@ -104,7 +104,8 @@ TYPED_TEST(Robot, EnvironmentAgreesWithFcl) {
   Tally tally;
   auto& [cases, in_band, colliding] = tally;
   for (int scene = 0; scene < 12; ++scene) {
-    const auto env = std::make_shared<const Environment>(random_scene(rng, 10));
+    // 10 obstacles, or 40 and 80 (deeper BVHs).
+    const auto env = std::make_shared<const Environment>(random_scene(rng, scene < 8 ? 10 : scene < 10 ? 40 : 80));
     const bool with_pen = scene % 2 == 1;
     const Attachment att = pen();
     const CollisionModel cm(model, env, with_pen ? std::vector<Attachment>{att} : std::vector<Attachment>{}, false);

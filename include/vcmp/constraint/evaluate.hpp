@@ -278,44 +278,9 @@ void com_jacobian_rows(const Model& m, EvalScratch<V>& s, const EvalCache<V>& k,
     for (int col = 0; col < 2 * nd; ++col) J[col] = V(0);
     return;
   }
-  const KinematicsData<V>& kin = *s.kin;
   V* jc = s.ja.data();
-  for (int i = 0; i < 2 * nd; ++i) jc[i] = V(0);
-  // Sub-tree mass-weighted centres: column of joint b is axis_b x (c_sub(b) - o_b) * m_sub(b) / M.
-  auto& moment = s.moment;
-  for (auto& v : moment) v = {V(0), V(0), V(0)};
-  for (int b = m.body_count() - 1; b >= 0; --b) {
-    const Body& body = m.bodies[b];
-    if (body.mass != 0) {
-      const Vec3<V>& p = s.com_p[b];
-      const V w = lift<V>(body.mass);
-      moment[b] = {simd::fma(w, p.x, moment[b].x), simd::fma(w, p.y, moment[b].y), simd::fma(w, p.z, moment[b].z)};
-    }
-    if (body.parent >= 0) moment[body.parent] = moment[body.parent] + moment[b];
-  }
-  for (int b = 0; b < m.body_count(); ++b) {
-    const Body& body = m.bodies[b];
-    if (body.type == JointType::Root || body.subtree_mass == 0) continue;
-    const Transform<V>& t = kin.body_pose[b];
-    const Vec3<V> axis = column(t, 2);
-    const V kk = lift<V>(body.multiplier / m.total_mass);
-    const int c = body.dof;
-    V vx, vy;
-    if (body.type == JointType::Revolute) {
-      const V ms = lift<V>(body.subtree_mass);
-      const Vec3<V> o = translation(t);
-      const Vec3<V> v =
-          cross(axis, Vec3<V>{simd::fnma(ms, o.x, moment[b].x), simd::fnma(ms, o.y, moment[b].y), simd::fnma(ms, o.z, moment[b].z)});
-      vx = v.x;
-      vy = v.y;
-    } else {
-      const Vec3<V> v = lift<V>(body.subtree_mass) * axis;
-      vx = v.x;
-      vy = v.y;
-    }
-    jc[c] = simd::fma(kk, vx, jc[c]);
-    jc[nd + c] = simd::fma(kk, vy, jc[nd + c]);
-  }
+  const auto centre = [&](int b) -> const Vec3<V>& { return s.com_p[b]; };
+  com_jacobian_from_centres(m, *s.kin, centre, 2, s.moment, jc);
   // d(c - p)/dc = I - u u^T on an edge's interior, I at a vertex, 0 inside.
   const V on = k.on, interior = k.interior, ux = k.ux, uy = k.uy;
   const V a00 = on * (V(S(1)) - interior * ux * ux), a01 = -on * interior * ux * uy, a11 = on * (V(S(1)) - interior * uy * uy);

@@ -444,18 +444,19 @@ Vec3<V> centre_of_mass(const Model& m, const KinematicsData<V>& d) {
   return c;
 }
 
-/// Jacobian of the centre of mass (3 x dof, row-major).
-template <class V>
-void com_jacobian(const Model& m, KinematicsData<V>& d, V* J) {
+/// Rows x, y and (rows = 3) z of the centre-of-mass Jacobian (rows x dof, row-major, J overwritten),
+/// from each massive body's centre of mass in the world frame, centre(b); moment: body_count() scratch.
+template <class V, class Centre>
+void com_jacobian_from_centres(const Model& m, const KinematicsData<V>& d, const Centre& centre, int rows, std::vector<Vec3<V>>& moment,
+                               V* J) {
   const int nd = m.dof_count();
-  for (int i = 0; i < 3 * nd; ++i) J[i] = V(0);
+  for (int i = 0; i < rows * nd; ++i) J[i] = V(0);
   // Sub-tree mass-weighted centres: column of joint b is axis_b x (c_sub(b) - o_b) * m_sub(b) / M.
-  auto& moment = d.moment;
   for (auto& v : moment) v = {V(0), V(0), V(0)};
   for (int b = m.body_count() - 1; b >= 0; --b) {
     const Body& body = m.bodies[b];
     if (body.mass != 0) {
-      const Vec3<V> p = apply(d.body_pose[b], lift<V>(body.com));
+      const Vec3<V> p = centre(b);
       const V w = lift<V>(body.mass);
       moment[b] = {simd::fma(w, p.x, moment[b].x), simd::fma(w, p.y, moment[b].y), simd::fma(w, p.z, moment[b].z)};
     }
@@ -478,8 +479,15 @@ void com_jacobian(const Model& m, KinematicsData<V>& d, V* J) {
     }
     J[c] = simd::fma(k, v.x, J[c]);
     J[nd + c] = simd::fma(k, v.y, J[nd + c]);
-    J[2 * nd + c] = simd::fma(k, v.z, J[2 * nd + c]);
+    if (rows == 3) J[2 * nd + c] = simd::fma(k, v.z, J[2 * nd + c]);
   }
+}
+
+/// Jacobian of the centre of mass (3 x dof, row-major).
+template <class V>
+void com_jacobian(const Model& m, KinematicsData<V>& d, V* J) {
+  const auto centre = [&](int b) { return apply(d.body_pose[b], lift<V>(m.bodies[b].com)); };
+  com_jacobian_from_centres(m, d, centre, 3, d.moment, J);
 }
 
 }  // namespace vcmp

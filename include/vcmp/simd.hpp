@@ -151,12 +151,18 @@ inline V fnma(const V& a, const V& b, const V& c) {
     return xsimd::fnma(a, b, c);
   }
 }
+// 16 lanes: the maskz forms with a full mask (GCC 12 emits the same vsqrtps / vminps / vmaxps, and no
+// maybe-uninitialized false positive on the unmasked forms' undefined source).
 template <class V>
 inline V sqrt(const V& a) {
-  if constexpr (is_scalar<V>)
+  if constexpr (is_scalar<V>) {
     return std::sqrt(a);
-  else
+  } else {
+#if defined(__AVX512F__)
+    if constexpr (width<V> == 16) return V(_mm512_maskz_sqrt_ps(0xffff, a));
+#endif
     return xsimd::sqrt(a);
+  }
 }
 template <class V>
 inline V abs(const V& a) {
@@ -167,17 +173,25 @@ inline V abs(const V& a) {
 }
 template <class V>
 inline V min(const V& a, const V& b) {
-  if constexpr (is_scalar<V>)
+  if constexpr (is_scalar<V>) {
     return a < b ? a : b;
-  else
+  } else {
+#if defined(__AVX512F__)
+    if constexpr (width<V> == 16) return V(_mm512_maskz_min_ps(0xffff, a, b));
+#endif
     return xsimd::min(a, b);
+  }
 }
 template <class V>
 inline V max(const V& a, const V& b) {
-  if constexpr (is_scalar<V>)
+  if constexpr (is_scalar<V>) {
     return a > b ? a : b;
-  else
+  } else {
+#if defined(__AVX512F__)
+    if constexpr (width<V> == 16) return V(_mm512_maskz_max_ps(0xffff, a, b));
+#endif
     return xsimd::max(a, b);
+  }
 }
 template <class V>
 inline V clamp(const V& a, const V& lo, const V& hi) {

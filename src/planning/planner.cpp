@@ -43,7 +43,6 @@ void PlannerSettings::check() const {
   if (partial_min_points < 1) bad_setting("partial_min_points", "must be at least 1");
   if (edge_attempts < 1) bad_setting("edge_attempts", "must be at least 1");
   if (candidate_iterations < 0) bad_setting("candidate_iterations", "must be >= 0");
-  if (connect_direct < 0 || connect_direct > 2) bad_setting("connect_direct", "must be 0, 1 or 2");
 }
 
 const char* to_string(Status s) {
@@ -365,7 +364,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
 }
 
 template <class V>
-typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, bool on_manifold, int& added, bool long_reach) {
+typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, bool on_manifold, int& added) {
   const int n = dof_;
   ++st_.extends;
   float d2 = 0;
@@ -375,20 +374,14 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
   added = near;
   if (on_manifold && d <= 1e-6f) return Extend::Reached;
   if (d <= 1e-9f) return Extend::Trapped;
-  bool reach = on_manifold && d <= s_.range;
+  const bool reach = on_manifold && d <= s_.range;
   const float step = static_cast<float>(std::min<double>(s_.range, d));
   std::vector<float>& steer = cand_;
   steer.assign(static_cast<std::size_t>(W + 1) * n, 0.0f);
   for (int j = 0; j < n; ++j) steer[j] = nq[j] + (target[j] - nq[j]) * (step / d);
   const float* p = nullptr;
   bool ok = false;
-  if (on_manifold && long_reach && !reach) {
-    // The whole edge to the target first (connect's first step); if it fails, the usual step.
-    ++st_.long_edges;
-    if (make_edge(nq, target, false, dense_, s_.connect_direct >= 2)) ok = reach = true;
-  }
-  if (ok) {
-  } else if (reach) {
+  if (reach) {
     p = target;
     ok = make_edge(nq, p, false, dense_, s_.partial_extend);
   } else if (!space_->constrained()) {
@@ -554,10 +547,9 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   auto connect = [&](Tree& t, const float* goal_node, int& got) {
     float last = std::numeric_limits<float>::infinity();
     ++st_.connects;
-    const long first_step = st_.connect_steps + 1;
     while (elapsed() <= limit_ns) {
       ++st_.connect_steps;
-      const Extend e = extend(t, goal_node, true, got, s_.connect_direct > 0 && st_.connect_steps == first_step);
+      const Extend e = extend(t, goal_node, true, got);
       if (e == Extend::Reached) return true;
       if (e == Extend::Trapped) return ++st_.connect_trapped, false;
       const float gap = dist(t.node(got), goal_node);

@@ -542,25 +542,3 @@ TEST(RobotProblems, DirectEdgeFirst) {
   }
   std::printf("direct edge solved %d of %d, the other %d unchanged\n", direct, total, same);
 }
-
-// connect_direct (off by default: no gain measured, docs/problem.md): connect's first step tries the
-// whole edge to the other tree's node (1), keeping its valid prefix too (2). The paths stay valid.
-TEST(RobotProblems, ConnectDirectPathsValid) {
-  for (int mode : {1, 2}) {
-    long long_edges = 0;
-    for (int index : {30, 46, 52}) {
-      const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
-                               R"(plane_problems_sample.json", "index": )" + std::to_string(index) + R"(}})";
-      const Problem p = load_problem_string(text, "import.json", kExamples,
-                                            {"time_limit=30", "direct_edge=false", "connect_direct=" + std::to_string(mode)});
-      const auto r = plan(p);
-      expect_valid(p, r);
-      long_edges += r.stats.long_edges;
-    }
-    EXPECT_GT(long_edges, 0) << "mode " << mode;
-  }
-  EXPECT_THROW(load_problem_string(
-                   R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + R"(plane_problems_sample.json", "index": 0}})",
-                   "import.json", kExamples, {"connect_direct=3"}),
-               Error);
-}

@@ -44,9 +44,7 @@ struct PlannerSettings {
   bool tangent_steps = false;         // two-stage: steer along the tangent space at the node (Space::tangent_project)
   bool tangent_perturbation = false;  // ... and perturb the candidates within it
   bool direct_edge = true;            // try the edge start -> goal before the first sample
-  int connect_direct =
-      0;  // connect's first step: 1 tries the whole edge to the other tree's node (any length), 2 also keeps its valid prefix
-  bool simplify = true;  // shortcut the path
+  bool simplify = true;               // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
   void check() const;
@@ -60,7 +58,6 @@ struct PlannerStats {
   long stage1_none_converged = 0, stage1_none_valid = 0, stage1_none_in_range = 0;        // two-stage: why no candidate
   long edges = 0, edge_fail_project = 0, edge_fail_collision = 0, edge_fail_spacing = 0;  // make_edge calls, failures
   long edge_fail_refine_project = 0, edge_fail_refine_ratio = 0, edge_fail_refine_collision = 0, edge_fail_size = 0;
-  long long_edges = 0;                                                    // connect_direct: whole edges tried
   long direct_edges = 0;                                                  // start -> goal edges tried (0 or 1)
   long endpoint_double_checks = 0;                                        // endpoints the float shortcut could not certify
   long stage1_iterations = 0;                                             // projection iterations of the two-stage candidates
@@ -126,8 +123,7 @@ class Planner {
     int nearest(const float* x, float* d2) const;
   };
   enum class Extend { Trapped, Advanced, Reached };
-  /// long_reach (target on the manifold): first try the whole edge to the target, even if farther than the range.
-  Extend extend(Tree& t, const float* target, bool target_on_manifold, int& added, bool long_reach = false);
+  Extend extend(Tree& t, const float* target, bool target_on_manifold, int& added);
   /// Dense points strictly after a up to b (last); b is projected too when project_end.
   /// partial (constrained only): if a point of the first batch fails, keep the valid prefix
   /// (at least partial_min_points points) and set truncated_.

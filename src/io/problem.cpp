@@ -164,6 +164,7 @@ std::vector<Settable> settables(Problem& p) {
           {"tangent_steps", Settable::Bool, &s.tangent_steps},
           {"tangent_perturbation", Settable::Bool, &s.tangent_perturbation},
           {"direct_edge", Settable::Bool, &s.direct_edge},
+          {"edge_probes", Settable::Bool, &s.edge_probes},
           {"projection.tolerance", Settable::Real, &o.tolerance},
           {"projection.check_tolerance", Settable::Real, &o.check_tolerance},
           {"projection.max_iterations", Settable::Int, &o.max_iterations},

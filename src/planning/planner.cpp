@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "vcmp/planning/nearest.hpp"
 #include "vcmp/robot/model.hpp"
 
 namespace vcmp::planning {
@@ -153,27 +154,7 @@ int Planner<V>::Tree::add(const float* x, int par, const std::vector<float>& den
 
 template <class V>
 int Planner<V>::Tree::nearest(const float* x, float* d2out) const {
-  alignas(64) float buf[W];
-  float best = std::numeric_limits<float>::infinity();
-  int arg = 0;
-  const int blocks = (size() + W - 1) / W;
-  for (int b = 0; b < blocks; ++b) {
-    const float* base = soa.data() + static_cast<std::size_t>(b) * dof * W;
-    V acc(0.0f);
-    for (int j = 0; j < dof; ++j) {
-      const V d = simd::load<V>(base + static_cast<std::size_t>(j) * W) - V(x[j]);
-      acc = simd::fma(d, d, acc);
-    }
-    simd::store(buf, acc);
-    const int lanes = std::min(W, size() - b * W);
-    for (int l = 0; l < lanes; ++l)
-      if (buf[l] < best) {
-        best = buf[l];
-        arg = b * W + l;
-      }
-  }
-  *d2out = best;
-  return arg;
+  return nearest_in_blocks<V>(soa.data(), size(), dof, x, d2out);
 }
 
 // ---- planner ------------------------------------------------------------------------------
@@ -364,6 +345,36 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
 }
 
 template <class V>
+std::uint32_t Planner<V>::probe_edges(const float* a, const float* cands, std::uint32_t lanes, int limit) {
+  int k = 0;
+  probe_lane_.clear();
+  for (int l = 0; l < W && k < limit; ++l)
+    if ((lanes >> l) & 1u) probe_lane_.push_back(l), ++k;
+  if (k <= 1) return k ? 1u << probe_lane_[0] : 0u;
+  ++st_.edge_probe_batches;
+  const int n = dof_, m = W / k;  // probe points per candidate edge, at t = 1/(m+1) ... m/(m+1)
+  probe_.resize(static_cast<std::size_t>(W) * n);
+  int row = 0;
+  for (int l : probe_lane_) {
+    const float* b = cands + static_cast<std::size_t>(l) * n;
+    for (int i = 1; i <= m; ++i, ++row) {
+      const float t = static_cast<float>(i) / static_cast<float>(m + 1);
+      for (int j = 0; j < n; ++j) probe_[static_cast<std::size_t>(row) * n + j] = std::clamp(a[j] + t * (b[j] - a[j]), lo_[j], hi_[j]);
+    }
+  }
+  const std::uint32_t held = project_points(probe_.data(), row, false) & check_valid(probe_.data(), row);
+  std::uint32_t out = 0;
+  for (int q = 0; q < k; ++q) {
+    const std::uint32_t mine = ((1u << m) - 1u) << (q * m);
+    if ((held & mine) == mine)
+      out |= 1u << probe_lane_[q];
+    else
+      ++st_.edge_probe_rejects;
+  }
+  return out;
+}
+
+template <class V>
 typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, bool on_manifold, int& added) {
   const int n = dof_;
   ++st_.extends;
@@ -427,13 +438,25 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
       ++st_.stage1_none_converged;
     else if (!good)
       ++st_.stage1_none_valid;
-    for (int l = 0; l < W && !ok && tried < s_.edge_attempts; ++l) {
+    std::uint32_t eligible = 0;
+    for (int l = 0; l < W; ++l) {
       if (!((good >> l) & 1u)) continue;
-      const float* x = c + static_cast<std::size_t>(l) * n;
-      const float dx = dist(nq, x);
-      if (!(dx <= 2 * step && dx > 0.05f * step)) continue;
+      const float dx = dist(nq, c + static_cast<std::size_t>(l) * n);
+      if (dx <= 2 * step && dx > 0.05f * step) eligible |= 1u << l;
+    }
+    bool probed = !s_.edge_probes || s_.partial_extend;
+    for (int l = 0; l < W && !ok && tried < s_.edge_attempts; ++l) {
+      if (!((eligible >> l) & 1u)) continue;
+      if (tried == 1 && !probed) {
+        // The first edge failed: the other candidates' edges are probed together, a few points
+        // of each in one batch, and only those whose probes all hold are built.
+        probed = true;
+        const std::uint32_t before = (1u << l) - 1u;
+        eligible = (eligible & before) | probe_edges(nq, c, eligible & ~before, s_.edge_attempts - 1);
+        if (!((eligible >> l) & 1u)) continue;
+      }
       ++tried;
-      std::copy_n(x, n, steer.data());
+      std::copy_n(c + static_cast<std::size_t>(l) * n, n, steer.data());
       p = steer.data();
       ok = make_edge(nq, p, false, dense_, s_.partial_extend);
     }

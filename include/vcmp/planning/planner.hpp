@@ -23,7 +23,7 @@
 namespace vcmp::planning {
 
 struct PlannerSettings {
-  double range = 0.5;           // longest extension step (joint-space Euclidean distance)
+  double range = 0.7;           // longest extension step (joint-space Euclidean distance)
   double resolution = 0.05;     // largest gap between consecutive dense waypoints
   long max_iterations = 20000;  // RRT-Connect iterations (samples)
   double time_limit = 10.0;     // seconds of planning (simplification not counted)
@@ -44,6 +44,7 @@ struct PlannerSettings {
   bool tangent_steps = false;         // two-stage: steer along the tangent space at the node (Space::tangent_project)
   bool tangent_perturbation = false;  // ... and perturb the candidates within it
   bool direct_edge = true;            // try the edge start -> goal before the first sample
+  bool edge_probes = true;            // two-stage: after a failed edge, probe the other candidates' edges in one batch
   bool simplify = true;               // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
@@ -59,6 +60,7 @@ struct PlannerStats {
   long edges = 0, edge_fail_project = 0, edge_fail_collision = 0, edge_fail_spacing = 0;  // make_edge calls, failures
   long edge_fail_refine_project = 0, edge_fail_refine_ratio = 0, edge_fail_refine_collision = 0, edge_fail_size = 0;
   long direct_edges = 0;                                                  // start -> goal edges tried (0 or 1)
+  long edge_probe_batches = 0, edge_probe_rejects = 0;                    // edge_probes: batches, candidates dropped
   long endpoint_double_checks = 0;                                        // endpoints the float shortcut could not certify
   long stage1_iterations = 0;                                             // projection iterations of the two-stage candidates
   long projections = 0, projection_iterations = 0, validity_batches = 0;  // batched project calls, their iterations, valid calls
@@ -135,6 +137,10 @@ class Planner {
   /// Projects n <= lanes points in place; returns converged bits. first_lane: stop once a lane has
   /// converged, after `extra` more iterations (the lanes converged by then count).
   std::uint32_t project_points(float* pts, int n, bool first_lane, int extra = 0);
+  /// Two-stage: the first `limit` candidates among `lanes` (rows of cands) whose edges from a pass a
+  /// probe: W / k points of each of the k edges, placed along the chord, projected and checked in
+  /// one batch; a candidate passes when all its points converge and are valid. One candidate: no probe.
+  std::uint32_t probe_edges(const float* a, const float* cands, std::uint32_t lanes, int limit);
   void load_batch(const float* pts, int n);
   void store_batch(float* pts, int n) const;
   float dist(const float* a, const float* b) const;
@@ -148,7 +154,8 @@ class Planner {
   std::vector<V> batch_;
   std::vector<float> lo_, hi_;  // joint limits rounded inward to float
   std::vector<float> scratch_, pts_, mids_, dense_, cand_;
-  std::vector<int> order_, next_order_, gaps_;
+  std::vector<int> order_, next_order_, gaps_, probe_lane_;
+  std::vector<float> probe_;
   std::vector<float> glen_;
   bool truncated_ = false;
   PlannerStats st_;

@@ -1,5 +1,6 @@
 // Projections per second for the four problems of issue 4 (a: Panda hand on a plane, b: on a line with
 // fixed orientation, c: two iiwa 14 arms holding a relative pose, d: Digit feet + CoM + loops + box hold)
+// and two more Panda TSRs of issue 7 (e: the plane with its orientation held, f: the maze's TSR)
 // at lane widths 16, 8 and 1, and OMPL 1.5's own Newton projection (ompl::base::Constraint::project) on
 // the same constraints (our double-precision residual and Jacobian) and the same seeds.
 // items/s counts seed configurations; counter "success" is the fraction whose result passes the
@@ -25,13 +26,15 @@ struct Case {
 };
 
 const Case& get_case(int which) {
-  static Case cases[4];
-  static bool built[4] = {false, false, false, false};
+  static Case cases[6];
+  static bool built[6] = {false, false, false, false, false, false};
   if (!built[which]) {
     problems::Problem p = which == 0   ? problems::plane()
                           : which == 1 ? problems::line()
                           : which == 2 ? problems::bimanual()
-                                       : problems::digit_stack();
+                          : which == 3 ? problems::digit_stack()
+                          : which == 4 ? problems::plane_held()
+                                       : problems::maze_tsr();
     cases[which].seeds = problems::seeds(p, kSeeds, kRadius, 1000 + which);
     cases[which].problem = std::move(p);
     built[which] = true;
@@ -138,10 +141,10 @@ void BM_OmplProject(benchmark::State& state, int which) {
 }
 #endif
 
-const char* kNames[4] = {"a_panda_plane", "b_panda_line", "c_iiwa_bimanual", "d_digit"};
+const char* kNames[6] = {"a_panda_plane", "b_panda_line", "c_iiwa_bimanual", "d_digit", "e_panda_plane_held", "f_panda_maze_tsr"};
 
 const bool registered = [] {
-  for (int w = 0; w < 4; ++w) {
+  for (int w = 0; w < 6; ++w) {
     const std::string n = kNames[w];
     for (auto comb : {ProjectionCombination::Cyclic, ProjectionCombination::Stacked}) {
       if (comb == ProjectionCombination::Stacked && w != 3) continue;  // one constraint: identical

@@ -112,6 +112,13 @@ void ConstraintSet::push(Constraint c) {
     c.distinct_dofs = dofs.size() == moving;
   }
   c.cols = cols;
+  c.free_rows = 0;
+  if (c.type == ConstraintType::Pose)
+    for (int r = 0; r < c.rows; ++r) {
+      const double bound = r < 3 ? std::numeric_limits<double>::infinity() : kFreeRotationBound;
+      if (c.lower[r] <= -bound && c.upper[r] >= bound) c.free_rows |= 1u << r;
+    }
+  c.rotation_free = c.type == ConstraintType::Pose && (c.free_rows & 070u) == 070u;
   c.other_cols.clear();
   for (int j = 0, k = 0; j < dof_; ++j) {
     if (k < static_cast<int>(cols.size()) && cols[k] == j)

@@ -211,6 +211,48 @@ inline Problem digit_stack() {
   return p;
 }
 
+/// (e) The plane problem with its orientation held (the ppo / keep-orientation suites' kind of TSR).
+inline Problem plane_held() {
+  Problem p{"e_panda_plane_held", nullptr, {}, {}};
+  auto set = std::make_shared<ConstraintSet>(panda());
+  const auto sample = read_json(shared_dir() + "/benchmarks/mcvamp/plane_problems_sample.json");
+  const auto& pr = sample[0];
+  set->add_task_space("hand_on_plane_held", "panda_grasptarget", pose7(pr["eef_transforms_ref_frame_w_world"]), pose7(pr["eef_transforms"]),
+                      arr6(pr["tsr_lower_bound"]), arr6(pr["tsr_upper_bound"]));
+  p.set = set;
+  for (int i = 0; i < 6; ++i) {
+    if (sample[i]["eef_transforms"] != pr["eef_transforms"]) continue;
+    p.starts.push_back(sample[i]["problem_start"]);
+    p.starts.push_back(sample[i]["problem_end"]);
+  }
+  make_manifold(p);
+  return p;
+}
+
+/// (f) The maze's TSR: hand height and roll/pitch held (+-1 cm, +-0.01 rad), x, y and yaw free;
+/// manifold points from the first maze problems' start and goal.
+inline Problem maze_tsr() {
+  Problem p{"f_panda_maze_tsr", nullptr, {}, {}};
+  auto set = std::make_shared<ConstraintSet>(panda());
+  const auto scene = read_json(shared_dir() + "/benchmarks/mcvamp/maze_scene.json");
+  const auto& t = scene["task_space_region"];
+  const auto pose = [](const nlohmann::json& j) {
+    const auto& q = j["orientation_wxyz"];
+    const auto& x = j["position"];
+    return from_quaternion_xyz({q[0], q[1], q[2], q[3]}, {x[0], x[1], x[2]});
+  };
+  set->add_task_space("maze_tsr", "panda_grasptarget", pose(t["eef_to_offset_rTe"]), pose(t["world_to_reference_wTr"]), arr6(t["lower"]),
+                      arr6(t["upper"]));
+  p.set = set;
+  const auto problems = read_json(shared_dir() + "/benchmarks/mcvamp/maze_pen_problems.json");
+  for (int i = 0; i < 4; ++i) {
+    p.starts.push_back(problems[i]["problem_start"]);
+    p.starts.push_back(problems[i]["problem_end"]);
+  }
+  make_manifold(p);
+  return p;
+}
+
 /// Random seeds: every coordinate of a manifold point moved uniformly within +-radius, clamped to limits.
 inline std::vector<std::vector<double>> seeds(const Problem& p, int count, double radius, unsigned seed) {
   std::mt19937 rng(seed);

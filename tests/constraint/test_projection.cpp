@@ -492,6 +492,125 @@ TEST(Projection, FullKinematicsPassEqualsBodyList) {
   }
 }
 
+// Panda task-space regions on the plane problem's reference, with the row kinds the benchmark
+// suites use: rotation free (plane, lp), all held (lpo), yaw free (maze), and bounds that bind in
+// some lanes only; plus the bimanual relative pose.
+std::vector<std::shared_ptr<const ConstraintSet>> reduced_row_sets() {
+  const auto& plane = problem(0);
+  const Constraint& c = (*plane.set)[0];
+  using A6 = std::array<double, 6>;
+  const A6 los[4] = {{-10, -10, -1e-4, -1000, -1000, -1000},
+                     {-10, -1e-4, -1e-4, -1e-4, -1e-4, -1e-4},
+                     {-10.01, -10.01, -0.01, -0.01, -0.01, -10.01},
+                     {-0.05, -0.05, 0, -0.2, -0.2, -3.0}};
+  std::vector<std::shared_ptr<const ConstraintSet>> out;
+  for (const A6& lo : los) {
+    A6 hi;
+    for (int r = 0; r < 6; ++r) hi[r] = r == 2 && lo[r] == 0 ? 0 : -lo[r];
+    auto set = std::make_shared<ConstraintSet>(plane.set->model_ptr());
+    set->add_task_space("tsr", "panda_grasptarget", c.offset, c.target, lo, hi);
+    out.push_back(set);
+  }
+  out.push_back(problem(2).set);
+  return out;
+}
+
+// Rows that never bind are known statically: the plane's rotation rows, the maze's yaw row.
+TEST(Projection, FreeRowsOfTaskSpaceRegions) {
+  const auto sets = reduced_row_sets();
+  EXPECT_EQ((*sets[0])[0].free_rows, 070u);
+  EXPECT_TRUE((*sets[0])[0].rotation_free);
+  EXPECT_EQ((*sets[1])[0].free_rows, 0u);
+  EXPECT_EQ((*sets[2])[0].free_rows, 040u);
+  EXPECT_FALSE((*sets[2])[0].rotation_free);
+  EXPECT_EQ((*sets[3])[0].free_rows, 0u);  // 3.0 rad can bind
+}
+
+// The reduced-row step (rows outside their bounds in some stepping lane, and equalities) gives the
+// projection of the full 6-row system: same converged lanes, iterations and configurations.
+template <class V>
+void reduced_rows_equal_full() {
+  const auto& plane = problem(0);
+  const auto& bim = problem(2);
+  const auto sets = reduced_row_sets();
+  for (std::size_t w = 0; w < sets.size(); ++w) {
+    const ConstraintSet& set = *sets[w];
+    const bool bimanual = w + 1 == sets.size();
+    const int n = set.dof();
+    ProjectionScratch<V> s1(set), s2(set);
+    ProjectionSettings full, reduced;
+    for (auto* st : {&full, &reduced}) {
+      st->tolerance = 1e-4;
+      st->max_iterations = 51;
+      st->damping = 1e-6;
+      st->max_distance = 0;
+    }
+    full.reduce_rows = false;
+    int iterations = 0, converged = 0;
+    for (int trial = 0; trial < 12; ++trial) {
+      const int W = simd::width<V>;
+      auto q1 = testing::pack<V>(problems::seeds(bimanual ? bim : plane, W, trial < 6 ? 0.3 : 1.0, 300 + trial), 0);
+      auto q2 = q1;
+      const auto m1 = project(set, full, q1.data(), s1);
+      const auto m2 = project(set, reduced, q2.data(), s2);
+      ASSERT_EQ(simd::bits<V>(m1), simd::bits<V>(m2)) << "set " << w << " trial " << trial;
+      ASSERT_EQ(s1.iterations, s2.iterations) << "set " << w << " trial " << trial;
+      iterations += s1.iterations;
+      converged += __builtin_popcount(simd::bits<V>(m1));
+      for (int c = 0; c < n; ++c)
+        for (int l = 0; l < W; ++l) ASSERT_EQ(simd::lane(q1[c], l), simd::lane(q2[c], l)) << "set " << w << " trial " << trial << " " << c;
+      for (int l = 0; l < W; ++l)  // converged lanes hold the constraint (double-precision reference)
+        if ((simd::bits<V>(m2) >> l) & 1u) EXPECT_LE(max_violation(set, testing::unpack(q2, l)), 1.01e-4) << "set " << w;
+    }
+    EXPECT_GT(iterations, 12 * 2) << "set " << w;
+    EXPECT_GT(converged, 0) << "set " << w;
+  }
+}
+TEST(Projection, ReducedRowsEqualFullRows) {
+  reduced_rows_equal_full<double>();
+  reduced_rows_equal_full<simd::Lanes<1>>();
+#if defined(__AVX2__)
+  reduced_rows_equal_full<simd::Lanes<8>>();
+#endif
+#if defined(__AVX512F__)
+  reduced_rows_equal_full<simd::Lanes<16>>();
+#endif
+}
+
+// evaluate_jacobian_rows gives exactly the rows of evaluate_jacobian (on the constraint's columns),
+// for row subsets with and without rotation rows, inside and outside the bounds.
+template <class V>
+void jacobian_rows_equal_full() {
+  const auto sets = reduced_row_sets();
+  for (std::size_t w = 0; w < sets.size(); ++w) {
+    const ConstraintSet& set = *sets[w];
+    const Constraint& c = set[0];
+    ASSERT_TRUE(jacobian_rows_supported(set, 0));
+    const int n = set.dof();
+    const auto& p = w + 1 == sets.size() ? problem(2) : problem(0);
+    EvalScratch<V> s(set);
+    std::vector<V> e(6), J(6 * n), Jr(6 * n);
+    for (int trial = 0; trial < 4; ++trial) {
+      const auto q = testing::pack<V>(problems::seeds(p, simd::width<V>, 0.5, 500 + trial), 0);
+      forward_kinematics(*set.model(), q.data(), *s.kin);
+      evaluate_residual(set, 0, q.data(), s, e.data());
+      evaluate_jacobian(set, 0, q.data(), s, J.data());
+      const std::vector<std::vector<int>> subsets{{0, 1, 2, 3, 4, 5}, {2}, {1, 2}, {0, 4}, {3, 4, 5}, {5}, {0, 2, 3, 5}};
+      for (const auto& rows : subsets) {
+        evaluate_jacobian_rows(set, 0, s, rows.data(), static_cast<int>(rows.size()), Jr.data());
+        for (std::size_t t = 0; t < rows.size(); ++t)
+          for (int col : c.cols)
+            for (int l = 0; l < simd::width<V>; ++l)
+              ASSERT_EQ(simd::lane(Jr[t * n + col], l), simd::lane(J[rows[t] * n + col], l)) << "set " << w << " row " << rows[t];
+      }
+    }
+  }
+}
+TEST(Projection, JacobianRowsEqualFullRows) {
+  jacobian_rows_equal_full<double>();
+  jacobian_rows_equal_full<simd::Default>();
+}
+
 TEST(Projection, SplitEvaluationEqualsEvaluate) {
   split_evaluation_equals_evaluate<double>();
   split_evaluation_equals_evaluate<simd::Default>();

@@ -79,7 +79,18 @@ struct Constraint {
   // Every moving body of chain_a and chain_b drives its own dof (no mimic joint shares one): each
   // column of the Jacobian comes from one body.
   bool distinct_dofs = false;
+  // Rows whose bounds contain every value the row can take (bit r: row r), set by ConstraintSet:
+  // their residual is always zero and their hinged Jacobian row always zero. Pose: a position row
+  // with infinite bounds, a rotation row (a log-map component, |phi_i| <= pi) with bounds beyond
+  // -/+ kFreeRotationBound. `rotation_free`: all three rotation rows of a pose are such rows, so
+  // the projector's residual skips the log map (evaluate_residual; evaluate() still computes it).
+  unsigned free_rows = 0;
+  bool rotation_free = false;
 };
+
+/// A pose's rotation row with bounds at or beyond -/+ this (rad) never binds (|phi_i| <= pi, float
+/// rounding included).
+inline constexpr double kFreeRotationBound = 3.5;
 
 class ConstraintSet {
  public:

@@ -101,8 +101,11 @@ Transform<V> frame_pose_times(const Model& m, const KinematicsData<V>& kin, int 
   return t;
 }
 
+/// `skip_free_rotation` and c.rotation_free: the rotation rows' raw values are written as zero
+/// (their bounds hold either way, so the residual and the hinged Jacobian are unchanged) and the log
+/// map is not computed; the position rows are the same values.
 template <class V>
-void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, EvalCache<V>& k) {
+void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, EvalCache<V>& k, bool skip_free_rotation = false) {
   const Transform<V> H = frame_pose_times(m, kin, c.frame, c.offset);
   const Transform<V> T = lift<V>(c.target);
   Transform<V> rel = H;  // pose of H in the base frame
@@ -119,10 +122,17 @@ void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>&
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) k.M[3 * i + j] = T.r[3 * j + i];
   }
-  const Transform<V> E = compose(inverse(T), rel);
-  k.phi = so3::log(E.r, &k.theta);
   k.a = translation(H);
   k.d = d;
+  if (skip_free_rotation && c.rotation_free) {
+    const Vec3<V> p = apply(inverse(T), translation(rel));  // compose(inverse(T), rel).p
+    k.phi = {V(0), V(0), V(0)};
+    k.theta = V(0);
+    k.f = {p.x, p.y, p.z, V(0), V(0), V(0)};
+    return;
+  }
+  const Transform<V> E = compose(inverse(T), rel);
+  k.phi = so3::log(E.r, &k.theta);
   k.f[0] = E.p[0];
   k.f[1] = E.p[1];
   k.f[2] = E.p[2];
@@ -222,6 +232,96 @@ void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const
   }
 }
 
+/// The columns of pose_jacobian_rows with NP position rows, then NR - NP rotation rows, whose
+/// coefficient rows (of M or N) are co[3 t .. 3 t + 2]: a fixed count, so they stay in registers.
+template <int NP, int NR, class V>
+void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData<V>& kin, const EvalCache<V>& k, const V* co, V* J) {
+  const int nd = m.dof_count();
+  std::array<V, 3 * NR> cf;
+  for (int i = 0; i < 3 * NR; ++i) cf[i] = co[i];
+  const auto write = [&](const Vec3<V>& l, const Vec3<V>& w, int col) {
+    V* out = J + col;
+    for (int t = 0; t < NP; ++t) out[t * nd] = simd::fma(cf[3 * t], l.x, simd::fma(cf[3 * t + 1], l.y, cf[3 * t + 2] * l.z));
+    for (int t = NP; t < NR; ++t) out[t * nd] = simd::fma(cf[3 * t], w.x, simd::fma(cf[3 * t + 1], w.y, cf[3 * t + 2] * w.z));
+  };
+  Vec3<V> l, w;
+  for (int b : c.chain_a) {
+    const Body& bb = m.bodies[b];
+    if (bb.dof < 0) continue;
+    joint_column(bb, kin.body_pose[b], k.a, l, w);
+    write(l, w, bb.dof);
+  }
+  const Vec3<V>& d = k.d;
+  const V zero = V(0);
+  for (int b : c.chain_b) {  // the base frame's joints, as pose_jacobian
+    const Body& bb = m.bodies[b];
+    if (bb.dof < 0) continue;
+    Vec3<V> g, gw;
+    joint_column(bb, kin.body_pose[b], k.b, g, gw);
+    l = {zero - g.x + simd::fnma(d.z, gw.y, d.y * gw.z), zero - g.y + simd::fnma(d.x, gw.z, d.z * gw.x),
+         zero - g.z + simd::fnma(d.y, gw.x, d.x * gw.y)};
+    w = {zero - gw.x, zero - gw.y, zero - gw.z};
+    write(l, w, bb.dof);
+  }
+}
+
+/// Rows rows[0..nr) (increasing, 1 <= nr <= 6) of a pose constraint's hinged Jacobian
+/// (c.distinct_dofs), row t of J being row rows[t] (stride nd), columns c.cols only (the others are
+/// not written). Every entry is the value jacobian_rows gives; N (and the log map's left Jacobian)
+/// only when a rotation row is asked for.
+template <class V>
+void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, const EvalCache<V>& k, const int* rows, int nr, V* J) {
+  const int nd = m.dof_count();
+  const std::array<V, 9>& M = k.M;
+  // Row t's coefficients: M's row (position rows, the first np) or N's (rotation rows).
+  std::array<V, 18> co;
+  int np = 0;
+  while (np < nr && rows[np] < 3) ++np;
+  for (int t = 0; t < np; ++t)
+    for (int j = 0; j < 3; ++j) co[3 * t + j] = M[3 * rows[t] + j];
+  if (np < nr) {
+    const std::array<V, 9> L = so3::left_jacobian_inverse(k.phi, k.theta);
+    for (int t = np; t < nr; ++t) {
+      const int i = rows[t] - 3;
+      for (int j = 0; j < 3; ++j) co[3 * t + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
+    }
+  }
+  const KinematicsData<V>& kin = *s.kin;
+  switch (4 * np + (nr - np)) {
+#define VCMP_POSE_ROWS(P, R)                                 \
+  case 4 * P + R:                                            \
+    pose_rows_columns<P, P + R>(m, c, kin, k, co.data(), J); \
+    break;
+    VCMP_POSE_ROWS(0, 1)
+    VCMP_POSE_ROWS(0, 2)
+    VCMP_POSE_ROWS(0, 3)
+    VCMP_POSE_ROWS(1, 0)
+    VCMP_POSE_ROWS(1, 1)
+    VCMP_POSE_ROWS(1, 2)
+    VCMP_POSE_ROWS(1, 3)
+    VCMP_POSE_ROWS(2, 0)
+    VCMP_POSE_ROWS(2, 1)
+    VCMP_POSE_ROWS(2, 2)
+    VCMP_POSE_ROWS(2, 3)
+    VCMP_POSE_ROWS(3, 0)
+    VCMP_POSE_ROWS(3, 1)
+    VCMP_POSE_ROWS(3, 2)
+    VCMP_POSE_ROWS(3, 3)
+#undef VCMP_POSE_ROWS
+    default:
+      break;
+  }
+  for (int t = 0; t < nr; ++t) {  // hinge_jacobian on these rows (nothing to zero if no lane is inside)
+    const int r = rows[t];
+    if (!(c.lower[r] < c.upper[r])) continue;
+    const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
+    const auto inside = so3::mask_and<V>(k.f[r] >= lo, k.f[r] <= hi);
+    if (!simd::any(inside)) continue;
+    V* row = J + t * nd;
+    for (int j : c.cols) row[j] = simd::select(inside, V(0), row[j]);
+  }
+}
+
 /// The residual's centre of mass: centre_of_mass()'s sum, keeping each body's centre in s.com_p.
 template <class V>
 void com_residual(const Model& m, const Constraint& c, EvalScratch<V>& s, EvalCache<V>& k) {
@@ -317,10 +417,11 @@ void distance_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, c
 
 /// Raw values of a robot constraint c into f and k.f, and what its Jacobian needs into k.
 template <class V>
-void residual_values(const ConstraintSet& set, const Constraint& c, EvalScratch<V>& s, EvalCache<V>& k, V* f) {
+void residual_values(const ConstraintSet& set, const Constraint& c, EvalScratch<V>& s, EvalCache<V>& k, V* f,
+                     bool skip_free_rotation = false) {
   switch (c.type) {
     case ConstraintType::Pose:
-      pose_residual(*set.model(), c, *s.kin, k);
+      pose_residual(*set.model(), c, *s.kin, k, skip_free_rotation);
       break;
     case ConstraintType::ComPolygon:
       com_residual(*set.model(), c, s, k);
@@ -385,14 +486,27 @@ void evaluate(const ConstraintSet& set, const Constraint& c, const V* q, EvalScr
 }
 
 /// Residual e of constraint `ci` of the set at q (the poses of its bodies computed), keeping what
-/// its Jacobian needs in s.cache[ci].
+/// its Jacobian needs in s.cache[ci]. The residual and the Jacobian are evaluate()'s; a pose whose
+/// rotation rows never bind (Constraint::rotation_free) skips the log map, and its rotation rows'
+/// raw values in s.value are then zero (evaluate() gives the log map there).
 template <class V>
 void evaluate_residual(const ConstraintSet& set, std::size_t ci, const V* q, EvalScratch<V>& s, V* e) {
   const Constraint& c = set[ci];
   if (c.type == ConstraintType::User) return evaluate<V>(set, c, q, s, e, nullptr);
   V* f = s.value.data();
-  detail::residual_values(set, c, s, s.cache[ci], f);
+  detail::residual_values(set, c, s, s.cache[ci], f, true);
   detail::hinge_residual(c, f, e);
+}
+
+/// Rows rows[0..nr) (increasing, nr >= 1) of constraint ci's Jacobian at the q of the last
+/// evaluate_residual(ci), written compactly (row t of J is row rows[t], stride dof), columns
+/// set[ci].cols only. Pose constraints with Constraint::distinct_dofs only (jacobian_rows_supported).
+template <class V>
+void evaluate_jacobian_rows(const ConstraintSet& set, std::size_t ci, EvalScratch<V>& s, const int* rows, int nr, V* J) {
+  detail::pose_jacobian_rows(*set.model(), set[ci], s, s.cache[ci], rows, nr, J);
+}
+inline bool jacobian_rows_supported(const ConstraintSet& set, std::size_t ci) {
+  return set.model() && set[ci].type == ConstraintType::Pose && set[ci].distinct_dofs;
 }
 
 /// Jacobian J of constraint `ci` at the q of the last evaluate_residual(ci) with this scratch

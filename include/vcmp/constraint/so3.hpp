@@ -44,6 +44,9 @@ inline Vec3<V> log(const std::array<V, 9>& R, V* theta_out = nullptr) {
   const V ratio = theta / simd::max(s2, V(S(1e-30)));
   const V k = simd::select(theta < V(S(1e-3)), series, ratio);
   Vec3<V> regular{k * vx, k * vy, k * vz};
+  if (theta_out) *theta_out = theta;
+  const auto near_pi = c < V(S(-0.9));
+  if (!simd::any(near_pi)) return regular;  // every lane selects the regular form below
   // Near pi: axis from the symmetric part, (R + R^T)/2 = c I + (1 - c) n n^T; sign from the skew part.
   const V omc = simd::max(V(S(1)) - c, V(S(1e-6)));
   const V d0 = R[0], d1 = R[4], d2 = R[8];
@@ -62,11 +65,8 @@ inline Vec3<V> log(const std::array<V, 9>& R, V* theta_out = nullptr) {
   const auto m1 = d1 >= d2;
   std::array<V, 3> n;
   for (int j = 0; j < 3; ++j) n[j] = simd::select(m0, n0[j], simd::select(m1, n1[j], n2[j]));
-  const auto near_pi = c < V(S(-0.9));
-  Vec3<V> out{simd::select(near_pi, theta * n[0], regular.x), simd::select(near_pi, theta * n[1], regular.y),
-              simd::select(near_pi, theta * n[2], regular.z)};
-  if (theta_out) *theta_out = theta;
-  return out;
+  return {simd::select(near_pi, theta * n[0], regular.x), simd::select(near_pi, theta * n[1], regular.y),
+          simd::select(near_pi, theta * n[2], regular.z)};
 }
 
 /// Inverse of the left Jacobian of exp at phi: d(phi)/dt = Jl^-1(phi) w for dR/dt = [w]x R.
@@ -81,11 +81,16 @@ inline std::array<V, 9> left_jacobian_inverse(const Vec3<V>& phi, const V& theta
   series = simd::fma(series, t2, V(S(1.0 / 30240.0)));
   series = simd::fma(series, t2, V(S(1.0 / 720.0)));
   series = simd::fma(series, t2, V(S(1.0 / 12.0)));
-  // Closed form with (1 + cos)/sin = sin/(1 - cos), finite up to and at pi.
-  const V ts = simd::max(theta, V(S(0.3)));
-  const auto [s, c] = simd::sincos(ts);
-  const V closed = V(S(1)) / (ts * ts) - s / (V(S(2)) * ts * (V(S(1)) - c));
-  const V a = simd::select(theta < V(S(0.3)), series, closed);
+  // Closed form with (1 + cos)/sin = sin/(1 - cos), finite up to and at pi; not computed when
+  // every lane takes the series (the select's result is the same).
+  const auto small = theta < V(S(0.3));
+  V a = series;
+  if (!simd::all(small)) {
+    const V ts = simd::max(theta, V(S(0.3)));
+    const auto [s, c] = simd::sincos(ts);
+    const V closed = V(S(1)) / (ts * ts) - s / (V(S(2)) * ts * (V(S(1)) - c));
+    a = simd::select(small, series, closed);
+  }
   const V x = phi.x, y = phi.y, z = phi.z;
   // [phi]x^2 = phi phi^T - theta^2 I
   std::array<V, 9> J;

@@ -9,6 +9,8 @@
 // scalar, so a clamped float is inside the double-precision limits too). Cyclic mode takes one step per
 // violated constraint in the set's order; a lane has converged once a whole cycle finds every
 // constraint within tolerance (so no step was taken and every residual was measured at the final q).
+// Cyclic InnerLM steps on a pose constraint use only the rows that are outside their bounds in
+// some stepping lane, or equalities (ProjectionSettings::reduce_rows): the same step, a smaller system.
 // Stacked mode takes one step on all rows together. A lane fails when it travels farther than
 // max_distance from its seed (it is then frozen) or when max_iterations cycles pass.
 #pragma once
@@ -35,6 +37,10 @@ struct ProjectionSettings {
   int max_iterations = 100;   // cycles (or stacked steps), including the final checking cycle
   double max_step = 0.5;      // largest norm of one step (rad, m); larger steps are scaled down
   double max_distance = 2.0;  // a lane farther than this from its seed (Euclidean in q) fails; <= 0: no limit
+  // Cyclic InnerLM on a pose constraint: each step solves for the rows some stepping lane lies
+  // outside of (plus equality rows) only; the other rows are zero in every such lane, so the step is
+  // the full system's (same values, a zero's sign aside). false: always all rows (the reference).
+  bool reduce_rows = true;
 };
 
 /// Names for settings fields, e.g. "inner_lm" (throws Error otherwise).

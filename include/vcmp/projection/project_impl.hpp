@@ -395,6 +395,28 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
   (void)S(0);
 }
 
+/// The InnerLM step of constraint ci from nr of its rows: J (nr rows, stride n, columns
+/// s.cols[ci]) and their residuals e (nr values). The arithmetic of projection_step on the full
+/// rows with the other rows left out: when those rows are zero in a lane (J and e), every sum there
+/// gains only exact zeros, so the lane's step is the full one.
+template <class V>
+void reduced_step(const ConstraintSet& set, const ProjectionSettings& st, std::size_t ci, int nr, int n, const V* e, const V* J,
+                  ProjectionScratch<V>& s) {
+  const V lambda = lift<V>(st.damping);
+  V* A = s.A.data();
+  V* b = s.b.data();
+  V* dq = s.dq.data();
+  const std::vector<int>& runs = s.pair_runs[ci * set.size() + ci];
+  for (int i = 0; i < nr; ++i) row_dots(J + i * n, J, n, i + 1, runs, A + i * nr);
+  for (int i = 0; i < nr; ++i) {
+    A[i * nr + i] = A[i * nr + i] + lambda;
+    b[i] = e[i];
+  }
+  solve_spd(A, b, nr);
+  for (int c = 0; c < n; ++c) dq[c] = V(0);
+  add_transposed(J, nr, n, b, s.cols[ci], dq);
+}
+
 /// q -= rate * dq on lanes in `move` (norm capped, limits clamped).
 template <class V>
 void apply_step(const ConstraintSet& set, const ProjectionSettings& st, const simd::Mask<V>& move, V* q, ProjectionScratch<V>& s) {
@@ -462,8 +484,22 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
         worst = simd::max(worst, r2);
         const M need = so3::mask_and<V>(active, r2 > tol2);
         if (!simd::any(need)) continue;
-        evaluate_jacobian(set, ci, q, s.eval, s.J.data());  // from the residual's intermediate values
-        detail::projection_step(set, st, ci, ci + 1, n, s.e.data(), s.J.data(), s);
+        int rows[6], nr = 0;
+        const bool reduce = st.reduce_rows && st.method == ProjectionMethod::InnerLM && c.rows <= 6 && jacobian_rows_supported(set, ci);
+        if (reduce)
+          for (int r = 0; r < c.rows; ++r) {
+            if ((c.free_rows >> r) & 1u) continue;  // zero residual and Jacobian row in every lane
+            if (!(c.lower[r] < c.upper[r]) || simd::any(so3::mask_and<V>(need, s.e[r] != V(0)))) rows[nr++] = r;
+          }
+        if (reduce && nr > 0) {
+          V* e = s.e.data();
+          for (int t = 0; t < nr; ++t) e[t] = e[rows[t]];  // rows[t] >= t: in place
+          evaluate_jacobian_rows(set, ci, s.eval, rows, nr, s.J.data());
+          detail::reduced_step(set, st, ci, nr, n, e, s.J.data(), s);
+        } else {
+          evaluate_jacobian(set, ci, q, s.eval, s.J.data());  // from the residual's intermediate values
+          detail::projection_step(set, st, ci, ci + 1, n, s.e.data(), s.J.data(), s);
+        }
         detail::apply_step(set, st, need, q, s);
         stepped = so3::mask_or<V>(stepped, need);
       }

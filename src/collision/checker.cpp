@@ -59,7 +59,15 @@ constexpr double kPad = 1e-5;
 // Sphere radii are grown by this much in the float checker, so that a configuration it accepts is
 // also collision-free in double precision (float FK and distance rounding stay well below it).
 constexpr double kFloatMargin = 2e-6;
-constexpr int kLeafSize = 4;
+// BVH leaves: a node of more than kLeafMin obstacles is split unless a leaf is cheaper by a cost
+// model in units of one obstacle box test: a leaf of n costs n; a split costs kNodeCost (two node
+// tests and their any-lane branches, which cost more than their arithmetic) plus each child's count
+// times the chance a query box reaches it, the ratio of the child's to the parent's volume with
+// each side grown by kQuerySize (about a link's size). Scattered small obstacles get leaves of 2-5,
+// overlapping ones (the maze's walls over its plank, the sphere cage) leaves of 3-13. kNodeCost was
+// measured (interleaved microbench A/B, 3, 4, 5 against fixed leaves of 4 and 8).
+constexpr int kLeafMin = 2, kLeafMax = 16;
+constexpr double kNodeCost = 4.0, kQuerySize = 0.1;
 
 template <class M>
 inline M mask_and(const M& a, const M& b) {
@@ -112,20 +120,35 @@ void build_bvh(const Environment& env, std::vector<Item>& items, int lo, int hi,
       n.hi[k] = std::nextafter(static_cast<float>(c[k] + h[k] + grow), std::numeric_limits<float>::infinity());
     }
   }
-  if (hi - lo <= kLeafSize) {
-    std::sort(items.begin() + lo, items.begin() + hi, [](const Item& a, const Item& b) { return a.base_distance < b.base_distance; });
-    Node& n = out.nodes[self];
-    n.first = static_cast<int>(out.obstacles.size());
-    n.count = hi - lo;
-    for (int i = lo; i < hi; ++i) out.obstacles.push_back(collision::pack(env.obstacles()[items[i].index], items[i].index));
-    return;
-  }
+  const int n = hi - lo;
   const double ext[3] = {mhi.x - mlo.x, mhi.y - mlo.y, mhi.z - mlo.z};
   const int axis = ext[0] >= ext[1] && ext[0] >= ext[2] ? 0 : (ext[1] >= ext[2] ? 1 : 2);
   const int mid = (lo + hi) / 2;
-  auto key = [axis](const Item& a) { return axis == 0 ? a.mid.x : axis == 1 ? a.mid.y : a.mid.z; };
-  std::nth_element(items.begin() + lo, items.begin() + mid, items.begin() + hi,
-                   [&](const Item& a, const Item& b) { return key(a) < key(b) || (key(a) == key(b) && a.index < b.index); });
+  bool leaf = n <= kLeafMin;
+  if (!leaf) {
+    auto key = [axis](const Item& a) { return axis == 0 ? a.mid.x : axis == 1 ? a.mid.y : a.mid.z; };
+    std::nth_element(items.begin() + lo, items.begin() + mid, items.begin() + hi,
+                     [&](const Item& a, const Item& b) { return key(a) < key(b) || (key(a) == key(b) && a.index < b.index); });
+    if (n <= kLeafMax) {
+      auto reach = [&](int from, int to) {  // grown volume of the items' box
+        Vec3d a{1e300, 1e300, 1e300}, b{-1e300, -1e300, -1e300};
+        for (int i = from; i < to; ++i) {
+          a = {std::min(a.x, items[i].lo.x), std::min(a.y, items[i].lo.y), std::min(a.z, items[i].lo.z)};
+          b = {std::max(b.x, items[i].hi.x), std::max(b.y, items[i].hi.y), std::max(b.z, items[i].hi.z)};
+        }
+        return (b.x - a.x + kQuerySize) * (b.y - a.y + kQuerySize) * (b.z - a.z + kQuerySize);
+      };
+      leaf = n <= kNodeCost + (reach(lo, mid) * (mid - lo) + reach(mid, hi) * (hi - mid)) / reach(lo, hi);
+    }
+  }
+  if (leaf) {
+    std::sort(items.begin() + lo, items.begin() + hi, [](const Item& a, const Item& b) { return a.base_distance < b.base_distance; });
+    Node& node = out.nodes[self];
+    node.first = static_cast<int>(out.obstacles.size());
+    node.count = n;
+    for (int i = lo; i < hi; ++i) out.obstacles.push_back(collision::pack(env.obstacles()[items[i].index], items[i].index));
+    return;
+  }
   // Nearer half (to the robot base) first, so that colliding configurations exit sooner.
   double near_lo = 0, near_hi = 0;
   for (int i = lo; i < mid; ++i) near_lo += items[i].base_distance;
@@ -409,7 +432,9 @@ void prune_pairs(const Model& m, PackedRobot& R, bool use_cache) {
 
 // Links with more than kGroupMin spheres get groups of about kGroupSize spheres: sorted along the
 // longest side of the link's box (body frame), cut into consecutive runs, each with its bounding sphere.
-constexpr int kGroupMin = 6, kGroupSize = 3;
+// Links of 9 spheres or fewer (the maze's pen) test their spheres directly: three group tests and
+// their branches cost about as much as the sphere tests they would skip.
+constexpr int kGroupMin = 9, kGroupSize = 3;
 
 void make_groups(PackedRobot& R) {
   for (PackedLink& L : R.links) {
@@ -453,6 +478,9 @@ void make_groups(PackedRobot& R) {
 // Each link's box in its body frame (of its spheres), grown by kBoxPad: float rounding of the
 // world box (placed centre, |rotation| * half extents) never makes the cull miss.
 constexpr double kBoxPad = 1e-5;
+// A link's bounding sphere culls obstacles after its world box only if it holds at most this many
+// times the box's volume (Panda: at most 2.9 for every link, 42 for the maze's pen).
+constexpr double kBallCullVolume = 4.0;
 
 void make_boxes(PackedRobot& R) {
   for (PackedLink& L : R.links) {
@@ -466,6 +494,10 @@ void make_boxes(PackedRobot& R) {
       L.bc[k] = static_cast<float>(c);
       L.bh[k] = round_up(0.5 * (hi[k] - lo[k]) + std::abs(c - L.bc[k]) + kBoxPad);
     }
+    // A slender link (a pen): its bounding sphere holds many times its box's volume, so where the
+    // world box reaches an obstacle the sphere nearly always does too, and that test is skipped.
+    const double r = L.radius, box = 8.0 * L.bh[0] * L.bh[1] * L.bh[2];
+    L.ball_cull = 4.0 / 3.0 * std::numbers::pi * r * r * r <= kBallCullVolume * box;
   }
 }
 
@@ -764,8 +796,10 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
           const collision::PackedObstacle& o = E.obstacles[k];
           M hb = mask_and(collision::boxes_touch(o.lo, o.hi, lox, loy, loz, hix, hiy, hiz), alive);
           if (!simd::any(hb)) continue;
-          hb = mask_and(collision::ball_hits(o, s.lx[l], s.ly[l], s.lz[l], L.radius), hb);
-          if (!simd::any(hb)) continue;
+          if (L.ball_cull) {
+            hb = mask_and(collision::ball_hits(o, s.lx[l], s.ly[l], s.lz[l], L.radius), hb);
+            if (!simd::any(hb)) continue;
+          }
           place_groups(l, L);
           if (dispatch(o, L, hb)) return alive;
         }

@@ -1,7 +1,9 @@
 // Whole-robot checks: environment against FCL, self-collision against a brute-force double check,
 // attachments, joint limits and motion validation, at every lane width.
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <set>
 
 #include "common.hpp"
@@ -202,7 +204,19 @@ TEST(Robot, SphereGroupsCoverTheirLinks) {
     }
     for (int c : seen) EXPECT_EQ(c, 1) << L.name;
   }
-  EXPECT_EQ(grouped, 3);  // panda_link5 (12 spheres), panda_hand (18), the pen (9)
+  EXPECT_EQ(grouped, 2);  // panda_link5 (12 spheres), panda_hand (18); the pen (9) has none
+}
+
+// The bounding-sphere cull after the world box is skipped only for slender links: the pen (its
+// bounding sphere 42 times its box's volume), not Panda's links (at most 2.9). MazeWithPen below
+// checks the verdicts on the path without it against FCL.
+TEST(Robot, OnlySlenderLinksSkipTheBallCull) {
+  const CollisionModel cm(panda(), std::make_shared<const Environment>(), {pen()});
+  for (const auto& L : cm.packed_robot().links) {
+    const double ratio = 4.0 / 3.0 * std::numbers::pi * std::pow(L.radius, 3) / (8.0 * L.bh[0] * L.bh[1] * L.bh[2]);
+    EXPECT_EQ(L.ball_cull, !L.attachment) << L.name << " sphere / box volume " << ratio;
+    EXPECT_EQ(L.ball_cull, ratio <= 4.0) << L.name << " sphere / box volume " << ratio;
+  }
 }
 
 // The environment cull: each link's world box (body-frame box bc/bh placed, half extents
@@ -263,6 +277,74 @@ TEST(Robot, CullBoxesContainWhatTheyCull) {
         EXPECT_GE(n.hi[a], h[a]);
       }
     }
+  }
+}
+
+// The BVH with leaves sized by the cost model: every obstacle in exactly one leaf, every node's box
+// (inner nodes too) containing the bounds of every obstacle below it, children in preorder, leaves
+// of 1-16 obstacles; scattered small cubes get small leaves, the maze's walls (heaped over its
+// plank) larger ones. EnvironmentAgreesWithFcl and MazeWithPenAgreesWithReferences check the
+// verdicts over such trees against FCL.
+TEST(Robot, BvhHoldsEveryObstacleOnce) {
+  std::mt19937 rng(17);
+  std::vector<std::pair<std::string, Environment>> scenes;
+  for (int n : {1, 2, 3, 5, 10, 17, 40, 80, 200}) scenes.emplace_back("random " + std::to_string(n), random_scene(rng, n));
+  {
+    Environment cubes;  // 20 scattered small cubes, as in the microbenchmark
+    std::uniform_real_distribution<double> x(-0.8, 0.8), z(0.0, 1.0), h(0.01, 0.03);
+    for (int i = 0; i < 20; ++i) {
+      const double e = h(rng);
+      cubes.add_cuboid("cube" + std::to_string(i), {x(rng), x(rng), z(rng)}, {e, e, e});
+    }
+    scenes.emplace_back("cubes", cubes);
+  }
+  const std::string dir = shared_dir() + "/benchmarks/mcvamp/";
+  scenes.emplace_back("maze", load_scene_file(dir + "maze_scene.json"));
+  scenes.emplace_back("cage", load_scene_file(dir + "embedded_scenes.json#panda_sphere_cage"));
+  for (const auto& [name, e] : scenes) {
+    const auto env = std::make_shared<const Environment>(e);
+    const CollisionModel cm(panda(), env);
+    const auto& E = cm.packed_environment();
+    ASSERT_EQ(E.obstacles.size(), env->size()) << name;
+    std::vector<int> seen(env->size(), 0);
+    int largest = 0, smallest = 1 << 30;
+    // Walks the tree from node ni; returns the index after its subtree and collects its obstacles.
+    std::function<int(int, std::vector<int>&)> walk = [&](int ni, std::vector<int>& below) -> int {
+      const auto& n = E.nodes.at(ni);
+      std::vector<int> mine;
+      int next;
+      if (n.count > 0) {
+        EXPECT_LE(n.count, 16) << name;
+        largest = std::max(largest, n.count);
+        smallest = std::min(smallest, n.count);
+        for (int k = n.first; k < n.first + n.count; ++k) {
+          mine.push_back(E.obstacles.at(k).source);
+          ++seen.at(E.obstacles[k].source);
+        }
+        next = ni + 1;
+      } else {
+        EXPECT_GT(n.right, ni + 1) << name;
+        EXPECT_EQ(walk(ni + 1, mine), n.right) << name << ": the left subtree ends where the right child starts";
+        next = walk(n.right, mine);
+      }
+      for (int o : mine) {
+        Vec3d lo, hi;
+        env->obstacles()[o].bounds(lo, hi);
+        const double l[3] = {lo.x, lo.y, lo.z}, h[3] = {hi.x, hi.y, hi.z};
+        for (int a = 0; a < 3; ++a) {
+          EXPECT_LE(n.lo[a], l[a]) << name << " node " << ni;
+          EXPECT_GE(n.hi[a], h[a]) << name << " node " << ni;
+        }
+      }
+      below.insert(below.end(), mine.begin(), mine.end());
+      return next;
+    };
+    std::vector<int> all;
+    EXPECT_EQ(walk(0, all), static_cast<int>(E.nodes.size())) << name;
+    for (int c : seen) EXPECT_EQ(c, 1) << name;
+    std::cout << "[ bvh ] " << name << ": " << E.nodes.size() << " nodes, leaves of " << smallest << "-" << largest << " obstacles\n";
+    if (name == "cubes") EXPECT_LE(largest, 5);
+    if (name == "maze") EXPECT_GE(largest, 6);
   }
 }
 

@@ -3,8 +3,9 @@
 //
 // Hierarchy: every collision link (and attachment) has a bounding sphere, links with many spheres
 // also groups of a few spheres with their own bounds; the environment is a bounding-volume hierarchy
-// of obstacle boxes. A link's spheres are tested only where its bounding sphere (then its group's)
-// reaches an obstacle (or, for self-collision, the other link's bounding sphere).
+// of obstacle boxes. A link's spheres are tested only where its world box and bounding sphere (a
+// slender link: its box only; then its group's sphere) reach an obstacle (or, for self-collision,
+// the other link's bounding sphere).
 // Lanes already found in collision are masked out of further tests.
 #pragma once
 
@@ -72,6 +73,9 @@ struct PackedLink {
   // Box (centre, half extents) in the body frame containing the link's spheres: its world box
   // (centre placed, half extents |rotation| * bh) culls obstacles before the bounding sphere.
   float bc[3], bh[3];
+  // The bounding sphere culls obstacles after the world box (false for slender links, where it
+  // seldom removes anything the box kept).
+  bool ball_cull = true;
 };
 struct Group {  // a few spheres of one link (nearby along the link) with their bounding sphere
   float c[3], radius;

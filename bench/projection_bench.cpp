@@ -33,7 +33,7 @@ const Case& get_case(int which) {
                           : which == 1 ? problems::line()
                           : which == 2 ? problems::bimanual()
                           : which == 3 ? problems::digit_stack()
-                          : which == 4 ? problems::plane_held()
+                          : which == 4 ? problems::plane(true)
                                        : problems::maze_tsr();
     cases[which].seeds = problems::seeds(p, kSeeds, kRadius, 1000 + which);
     cases[which].problem = std::move(p);

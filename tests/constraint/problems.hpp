@@ -120,15 +120,18 @@ inline void make_manifold(Problem& p) {
     if (project_reference(*p.set, st, q)) p.manifold.push_back(q);
 }
 
-inline Problem plane() {
-  Problem p{"a_panda_plane", nullptr, {}, {}};
+/// (a) The first plane problem of the sample, orientation free (the benchmark's default), or (e)
+/// with the file's orientation bounds held (the ppo / keep-orientation suites' kind of TSR).
+inline Problem plane(bool hold_orientation = false) {
+  Problem p{hold_orientation ? "e_panda_plane_held" : "a_panda_plane", nullptr, {}, {}};
   auto set = std::make_shared<ConstraintSet>(panda());
   const auto sample = read_json(shared_dir() + "/benchmarks/mcvamp/plane_problems_sample.json");
   const auto& pr = sample[0];
   auto lo = arr6(pr["tsr_lower_bound"]), hi = arr6(pr["tsr_upper_bound"]);
-  for (int i = 3; i < 6; ++i) lo[i] = -1000, hi[i] = 1000;  // orientation free (the benchmark's default)
-  set->add_task_space("hand_on_plane", "panda_grasptarget", pose7(pr["eef_transforms_ref_frame_w_world"]), pose7(pr["eef_transforms"]), lo,
-                      hi);
+  if (!hold_orientation)
+    for (int i = 3; i < 6; ++i) lo[i] = -1000, hi[i] = 1000;
+  set->add_task_space(hold_orientation ? "hand_on_plane_held" : "hand_on_plane", "panda_grasptarget",
+                      pose7(pr["eef_transforms_ref_frame_w_world"]), pose7(pr["eef_transforms"]), lo, hi);
   p.set = set;
   for (int i = 0; i < 6; ++i) {
     if (sample[i]["eef_transforms"] != pr["eef_transforms"]) continue;
@@ -207,24 +210,6 @@ inline Problem digit_stack() {
   p.set = set;
   const auto& named = tasks()["tasks"]["digit"]["named_configurations"];
   for (const char* k : {"box_top_shelf_pickup", "rack_2"}) p.starts.push_back(digit_configuration(*model, named[k]["values"]));
-  make_manifold(p);
-  return p;
-}
-
-/// (e) The plane problem with its orientation held (the ppo / keep-orientation suites' kind of TSR).
-inline Problem plane_held() {
-  Problem p{"e_panda_plane_held", nullptr, {}, {}};
-  auto set = std::make_shared<ConstraintSet>(panda());
-  const auto sample = read_json(shared_dir() + "/benchmarks/mcvamp/plane_problems_sample.json");
-  const auto& pr = sample[0];
-  set->add_task_space("hand_on_plane_held", "panda_grasptarget", pose7(pr["eef_transforms_ref_frame_w_world"]), pose7(pr["eef_transforms"]),
-                      arr6(pr["tsr_lower_bound"]), arr6(pr["tsr_upper_bound"]));
-  p.set = set;
-  for (int i = 0; i < 6; ++i) {
-    if (sample[i]["eef_transforms"] != pr["eef_transforms"]) continue;
-    p.starts.push_back(sample[i]["problem_start"]);
-    p.starts.push_back(sample[i]["problem_end"]);
-  }
   make_manifold(p);
   return p;
 }

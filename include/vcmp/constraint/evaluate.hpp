@@ -160,6 +160,18 @@ VCMP_INLINE void joint_column(const Body& bb, const Transform<V>& t, const Vec3<
   }
 }
 
+/// A joint of the reference frame's chain (chain_b), in a pose constraint's error: -v_G + d x w_G
+/// (linear) and -w_G (angular), with v_G, w_G its joint_column at `point` and d the error's offset.
+template <class V>
+VCMP_INLINE void base_joint_column(const Body& bb, const Transform<V>& t, const Vec3<V>& point, const Vec3<V>& d, Vec3<V>& l, Vec3<V>& w) {
+  Vec3<V> g, gw;
+  joint_column(bb, t, point, g, gw);
+  const V zero = V(0);
+  l = {zero - g.x + simd::fnma(d.z, gw.y, d.y * gw.z), zero - g.y + simd::fnma(d.x, gw.z, d.z * gw.x),
+       zero - g.z + simd::fnma(d.y, gw.x, d.x * gw.y)};
+  w = {zero - gw.x, zero - gw.y, zero - gw.z};
+}
+
 /// J column col of a pose constraint from the frame's linear / angular velocity (error frame: M, N).
 template <class V>
 VCMP_INLINE void pose_column(const std::array<V, 9>& M, const std::array<V, 9>& N, const Vec3<V>& l, const Vec3<V>& w, int nd, int col,
@@ -191,15 +203,10 @@ void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const
       joint_column(bb, kin.body_pose[b], k.a, l, w);
       pose_column(M, N, l, w, nd, bb.dof, J);
     }
-    const V zero = V(0);
-    for (int b : c.chain_b) {  // the base frame's joints: -v_G + d x w_G, -w_G
+    for (int b : c.chain_b) {  // the base frame's joints
       const Body& bb = m.bodies[b];
       if (bb.dof < 0) continue;
-      Vec3<V> g, gw;
-      joint_column(bb, kin.body_pose[b], k.b, g, gw);
-      l = {zero - g.x + simd::fnma(d.z, gw.y, d.y * gw.z), zero - g.y + simd::fnma(d.x, gw.z, d.z * gw.x),
-           zero - g.z + simd::fnma(d.y, gw.x, d.x * gw.y)};
-      w = {zero - gw.x, zero - gw.y, zero - gw.z};
+      base_joint_column(bb, kin.body_pose[b], k.b, d, l, w);
       pose_column(M, N, l, w, nd, bb.dof, J);
     }
     return;
@@ -251,16 +258,10 @@ void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData
     joint_column(bb, kin.body_pose[b], k.a, l, w);
     write(l, w, bb.dof);
   }
-  const Vec3<V>& d = k.d;
-  const V zero = V(0);
   for (int b : c.chain_b) {  // the base frame's joints, as pose_jacobian
     const Body& bb = m.bodies[b];
     if (bb.dof < 0) continue;
-    Vec3<V> g, gw;
-    joint_column(bb, kin.body_pose[b], k.b, g, gw);
-    l = {zero - g.x + simd::fnma(d.z, gw.y, d.y * gw.z), zero - g.y + simd::fnma(d.x, gw.z, d.z * gw.x),
-         zero - g.z + simd::fnma(d.y, gw.x, d.x * gw.y)};
-    w = {zero - gw.x, zero - gw.y, zero - gw.z};
+    base_joint_column(bb, kin.body_pose[b], k.b, k.d, l, w);
     write(l, w, bb.dof);
   }
 }

@@ -301,8 +301,9 @@ TEST(Robot, BvhHoldsEveryObstacleOnce) {
   const std::string dir = shared_dir() + "/benchmarks/mcvamp/";
   scenes.emplace_back("maze", load_scene_file(dir + "maze_scene.json"));
   scenes.emplace_back("cage", load_scene_file(dir + "embedded_scenes.json#panda_sphere_cage"));
-  for (const auto& [name, e] : scenes) {
-    const auto env = std::make_shared<const Environment>(e);
+  for (const auto& scene : scenes) {
+    const std::string& name = scene.first;  // a plain reference: Clang 14 cannot capture a structured binding
+    const auto env = std::make_shared<const Environment>(scene.second);
     const CollisionModel cm(panda(), env);
     const auto& E = cm.packed_environment();
     ASSERT_EQ(E.obstacles.size(), env->size()) << name;

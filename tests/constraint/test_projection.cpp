@@ -42,6 +42,16 @@ Outcome run(const problems::Problem& p, const ProjectionSettings& st, const std:
   return o;
 }
 
+// Every constraint of the set at q, stacked: rows of e and of J (stride set.dof()) in the set's order.
+template <class V>
+void evaluate_stack(const ConstraintSet& set, const V* q, EvalScratch<V>& s, V* e, V* J) {
+  int row = 0;
+  for (const Constraint& c : set.constraints()) {
+    evaluate(set, c, q, s, e + row, J + static_cast<std::size_t>(row) * set.dof());
+    row += c.rows;
+  }
+}
+
 const problems::Problem& problem(int which) {
   static const problems::Problem ps[4] = {problems::plane(), problems::line(), problems::bimanual(), problems::digit_stack()};
   return ps[which];
@@ -296,11 +306,7 @@ TEST(Projection, StepMatchesDenseSolve) {
     st.damping = 1e-3;
     for (const auto& q : problems::seeds(p, 8, 0.3, 77 + which)) {
       forward_kinematics(*set.model(), q.data(), *s.eval.kin);
-      int row = 0;
-      for (const Constraint& c : set.constraints()) {
-        evaluate(set, c, q.data(), s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n);
-        row += c.rows;
-      }
+      evaluate_stack(set, q.data(), s.eval, s.e.data(), s.J.data());
       const Eigen::MatrixXd J = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(s.J.data(), k, n);
       const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(s.e.data(), k);
       const Eigen::MatrixXd A = J * J.transpose() + st.damping * Eigen::MatrixXd::Identity(k, k);
@@ -398,11 +404,7 @@ void split_evaluation_equals_evaluate() {
     forward_kinematics(*set.model(), q.data(), *ref.kin);
     forward_kinematics(*set.model(), q.data(), *split.kin);
     std::vector<V> e1(k), J1(static_cast<std::size_t>(k) * n, V(0));
-    int row = 0;
-    for (const Constraint& c : set.constraints()) {
-      evaluate(set, c, q.data(), ref, e1.data() + row, J1.data() + static_cast<std::size_t>(row) * n);
-      row += c.rows;
-    }
+    evaluate_stack(set, q.data(), ref, e1.data(), J1.data());
     auto expect_equal = [&](const std::vector<V>& a, const std::vector<V>& b, const char* what) {
       for (std::size_t i = 0; i < a.size(); ++i)
         for (int l = 0; l < simd::width<V>; ++l) ASSERT_EQ(simd::lane(a[i], l), simd::lane(b[i], l)) << p.name << " " << what << " " << i;
@@ -410,7 +412,7 @@ void split_evaluation_equals_evaluate() {
     for (int interleaved = 0; interleaved < 2; ++interleaved)
       for (int clean = 0; clean < 2; ++clean) {
         std::vector<V> e2(k, V(simd::Scalar<V>(5))), J2(static_cast<std::size_t>(k) * n, V(simd::Scalar<V>(clean ? 0 : 7)));
-        row = 0;
+        int row = 0;
         for (std::size_t ci = 0; ci < set.size(); ++ci) {
           evaluate_residual(set, ci, q.data(), split, e2.data() + row);
           if (interleaved) evaluate_jacobian(set, ci, q.data(), split, J2.data() + static_cast<std::size_t>(row) * n, clean != 0);
@@ -634,11 +636,7 @@ TEST(Projection, SparseStackedStepEqualsDenseStep) {
     const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 90 + trial);
     const auto q = testing::pack<V>(seeds, 0);
     forward_kinematics(*set.model(), q.data(), *sparse.eval.kin);
-    int row = 0;
-    for (const Constraint& c : set.constraints()) {
-      evaluate(set, c, q.data(), sparse.eval, sparse.e.data() + row, sparse.J.data() + static_cast<std::size_t>(row) * n);
-      row += c.rows;
-    }
+    evaluate_stack(set, q.data(), sparse.eval, sparse.e.data(), sparse.J.data());
     detail::projection_step(set, st, 0, set.size(), n, sparse.e.data(), sparse.J.data(), sparse);
     detail::projection_step(set, st, 0, set.size(), n, sparse.e.data(), sparse.J.data(), dense);
     for (int c = 0; c < n; ++c)
@@ -667,13 +665,9 @@ void stacked_step_equals_one_sum_at_a_time() {
       const auto seeds = problems::seeds(p, simd::width<V>, 0.3, 190 + trial);
       const auto q = testing::pack<V>(seeds, 0);
       forward_kinematics(*set.model(), q.data(), *s.eval.kin);
-      int row = 0;
+      evaluate_stack(set, q.data(), s.eval, s.e.data(), s.J.data());
       std::vector<int> first(m);
-      for (std::size_t c = 0; c < m; ++c) {
-        first[c] = row;
-        evaluate(set, set[c], q.data(), s.eval, s.e.data() + row, s.J.data() + static_cast<std::size_t>(row) * n);
-        row += set[c].rows;
-      }
+      for (std::size_t c = 1; c < m; ++c) first[c] = first[c - 1] + set[c - 1].rows;
       const V* J = s.J.data();
       std::vector<V> A(static_cast<std::size_t>(k) * k, V(0)), b(k);
       for (std::size_t a = 0; a < m; ++a)

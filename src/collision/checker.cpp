@@ -8,6 +8,7 @@
 #include <mutex>
 #include <numbers>
 #include <numeric>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -235,6 +236,7 @@ struct PathJoint {
 struct Reach {
   std::vector<PathJoint> a, b;  // from the common ancestor down to each body
   bool valid = false;           // false: too many joints or an unbounded prismatic joint
+  bool finite = false;          // a and b are complete, every joint range finite (they can be sampled)
 };
 
 Reach reach_paths(const Model& m, int body_a, int body_b) {
@@ -267,6 +269,7 @@ Reach reach_paths(const Model& m, int body_a, int body_b) {
     return true;
   };
   if (!joints(down_a, r.a) || !joints(down_b, r.b)) return r;
+  r.finite = true;
   int dims = 0;
   for (const auto* side : {&r.a, &r.b})
     for (const PathJoint& j : *side) dims += j.type != JointType::Root;
@@ -385,18 +388,102 @@ std::string pair_key(const Reach& r, const PackedRobot& R, const PackedLink& A, 
   return k;
 }
 
-// Process-wide memo of analyse_pair (a robot loaded again, or with another attachment, repeats
+// ---- which link of a pair gives the candidates, by expected cost ----------------------------
+// A pair's tests are (1) the two bounding spheres, (2) each candidate sphere of link A against B's
+// bounding sphere, (3) its partners in B. Either link can be A: the one with the lower expected cost
+// on one batch of kLayoutLanes configurations is chosen. The probabilities are estimated from
+// kLayoutSamples joint values drawn uniformly in the ranges of the joints between the two links (a
+// fixed seed: the same pair always gets the same choice). Costs in units of one partner test
+// (accumulated without a branch); a test followed by a branch costs kBranchCost, and a test runs on
+// a batch if any lane passed the test above it, 1 - (1 - p)^lanes. Only speed depends on the choice:
+// both test exactly the sphere pairs of the reach lists. For the Panda with the maze's pen this
+// makes the robot links' spheres the candidates against the pen's bound, instead of the pen's nine
+// spheres against each link's bound.
+constexpr int kLayoutSamples = 512;
+constexpr int kLayoutLanes = simd::width<simd::Default>;
+constexpr double kBranchCost = 1.5;
+
+struct PairPlan {
+  PairReach reach;       // A's spheres and their partners in B
+  bool reverse = false;  // B's spheres are the candidates
+};
+
+// The reach lists with the roles of A and B swapped (B's spheres that have a partner).
+PairReach transpose(const PairReach& fw) {
+  std::map<int, std::vector<int>> t;
+  for (const auto& [i, parts] : fw)
+    for (int j : parts) t[j].push_back(i);
+  return PairReach(t.begin(), t.end());
+}
+
+bool choose_reverse(const Reach& r, const PackedRobot& R, const PackedLink& A, const PackedLink& B, const PairReach& fw) {
+  if (!r.finite || fw.empty()) return false;
+  const int na = static_cast<int>(r.a.size()), nb = static_cast<int>(r.b.size());
+  // Per link and sample: the bound's centre and the spheres' centres (ancestor frame).
+  std::vector<Vec3d> bound[2];
+  std::vector<std::vector<Vec3d>> sphere[2];
+  const PackedLink* link[2] = {&A, &B};
+  std::mt19937 rng(12345);
+  std::vector<double> v(na + nb);
+  for (int n = 0; n < kLayoutSamples; ++n) {
+    for (int k = 0; k < na + nb; ++k) {
+      const PathJoint& j = k < na ? r.a[k] : r.b[k - na];
+      v[k] = j.type == JointType::Root ? 0.0 : std::uniform_real_distribution<double>(j.lo, j.hi)(rng);
+    }
+    for (int h = 0; h < 2; ++h) {
+      const PackedLink& L = *link[h];
+      const std::vector<PathJoint>& path = h == 0 ? r.a : r.b;
+      const double* vh = v.data() + (h == 0 ? 0 : na);
+      bound[h].push_back(move_point(path, vh, {L.c[0], L.c[1], L.c[2]}));
+      std::vector<Vec3d> sp;
+      for (int i = L.begin; i < L.end; ++i) sp.push_back(move_point(path, vh, {R.x[i], R.y[i], R.z[i]}));
+      sphere[h].push_back(std::move(sp));
+    }
+  }
+  auto batch = [](int passed) { return 1.0 - std::pow(1.0 - static_cast<double>(passed) / kLayoutSamples, kLayoutLanes); };
+  std::vector<char> pair_ok(kLayoutSamples);
+  int pairs_passed = 0;
+  for (int n = 0; n < kLayoutSamples; ++n) {
+    const Vec3d d = bound[0][n] - bound[1][n];
+    const double rr = A.radius + B.radius;
+    pairs_passed += pair_ok[n] = dot(d, d) < rr * rr;
+  }
+  double cost[2] = {0, 0};
+  const PairReach rv = transpose(fw);
+  for (int h = 0; h < 2; ++h) {
+    const int x = h, y = 1 - h;  // candidates of link x against link y's bound
+    for (const auto& [i, parts] : h == 0 ? fw : rv) {
+      const double rr = R.r[link[x]->begin + i] + link[y]->radius;
+      int passed = 0;
+      for (int n = 0; n < kLayoutSamples; ++n) {
+        const Vec3d d = sphere[x][n][i] - bound[y][n];
+        passed += pair_ok[n] && dot(d, d) < rr * rr;
+      }
+      cost[h] += kBranchCost * batch(pairs_passed) + static_cast<double>(parts.size()) * batch(passed);
+    }
+  }
+  return cost[1] < cost[0];
+}
+
+PairPlan plan_pair(const Reach& r, const PackedRobot& R, const PackedLink& A, const PackedLink& B) {
+  PairPlan p;
+  p.reach = analyse_pair(r, R, A, B);
+  p.reverse = choose_reverse(r, R, A, B, p.reach);
+  return p;
+}
+
+// Process-wide memo of plan_pair (a robot loaded again, or with another attachment, repeats
 // most pairs): the analysis is tens of milliseconds per robot.
-PairReach cached_pair(const Reach& r, const PackedRobot& R, const PackedLink& A, const PackedLink& B) {
+PairPlan cached_pair(const Reach& r, const PackedRobot& R, const PackedLink& A, const PackedLink& B) {
   static std::mutex mutex;
-  static std::map<std::string, PairReach> cache;
+  static std::map<std::string, PairPlan> cache;
   constexpr std::size_t kMaxEntries = 4096;
   std::string key = pair_key(r, R, A, B);
   {
     const std::lock_guard<std::mutex> lock(mutex);
     if (auto it = cache.find(key); it != cache.end()) return it->second;
   }
-  PairReach out = analyse_pair(r, R, A, B);
+  PairPlan out = plan_pair(r, R, A, B);
   const std::lock_guard<std::mutex> lock(mutex);
   if (cache.size() >= kMaxEntries) cache.clear();
   cache.emplace(std::move(key), out);
@@ -407,11 +494,13 @@ PairReach cached_pair(const Reach& r, const PackedRobot& R, const PackedLink& A,
 void prune_pairs(const Model& m, PackedRobot& R, bool use_cache) {
   std::vector<std::pair<int, int>> all = R.attach_pairs;
   all.insert(all.end(), R.self_pairs.begin(), R.self_pairs.end());
-  for (const auto& [a, b] : all) {
+  for (const auto& [a0, b0] : all) {
+    const Reach r = reach_paths(m, R.links[a0].body, R.links[b0].body);
+    const PairPlan plan = use_cache ? cached_pair(r, R, R.links[a0], R.links[b0]) : plan_pair(r, R, R.links[a0], R.links[b0]);
+    if (plan.reach.empty()) continue;
+    const int a = plan.reverse ? b0 : a0, b = plan.reverse ? a0 : b0;
     const PackedLink &A = R.links[a], &B = R.links[b];
-    const Reach r = reach_paths(m, A.body, B.body);
-    const PairReach pr = use_cache ? cached_pair(r, R, A, B) : analyse_pair(r, R, A, B);
-    if (pr.empty()) continue;
+    const PairReach pr = plan.reverse ? transpose(plan.reach) : plan.reach;
     collision::LinkPair P{a, b, static_cast<int>(R.candidates.size()), 0};
     for (const auto& [i, parts] : pr) {
       collision::Candidate c{A.begin + i, static_cast<int>(R.partners.size()), 0};

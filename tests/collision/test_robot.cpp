@@ -422,6 +422,134 @@ TYPED_TEST(Robot, MazeWithPenAgreesWithReferences) {
   if (W > 1) EXPECT_GT(batches_mixed, 2048 / W / 4);
 }
 
+// The sphere pairs the checker tests (candidate, partner), as unordered pairs (smaller index first):
+// a pair's layout may take either link's spheres as the candidates.
+std::set<std::pair<int, int>> kept_sphere_pairs(const collision::PackedRobot& R) {
+  std::set<std::pair<int, int>> kept;
+  for (const auto& P : R.pairs)
+    for (int c = P.begin; c < P.end; ++c)
+      for (int k = R.candidates[c].begin; k < R.candidates[c].end; ++k) {
+        const int i = R.candidates[c].sphere, j = R.partners[k];
+        kept.insert({std::min(i, j), std::max(i, j)});
+      }
+  return kept;
+}
+
+// Each link pair's layout (which link gives the candidates, chosen by expected cost): candidates
+// lie in link a, their partners in link b, the link pair is one of the checked pairs (either order),
+// no sphere pair is tested twice, and with the maze's pen some pair has a robot link's spheres as
+// the candidates against the pen (the choice made for speed; the verdicts are compared with brute
+// force in the tests around it and in NearContactAgreesWithBruteForce).
+TEST(Robot, PairLayoutsTestEverySpherePairOnce) {
+  const auto m = panda();
+  const std::string f = shared_dir() + "/benchmarks/mcvamp/maze_scene.json";
+  const CollisionModel cm(m, std::make_shared<const Environment>(), load_scene_attachments(f, *m));
+  const auto& R = cm.packed_robot();
+  std::set<std::pair<int, int>> checked;
+  for (const auto* pairs : {&R.self_pairs, &R.attach_pairs})
+    for (const auto& [a, b] : *pairs) checked.insert({std::min(a, b), std::max(a, b)});
+  std::size_t tested = 0;
+  int robot_candidates_against_attachment = 0;
+  for (const auto& P : R.pairs) {
+    EXPECT_TRUE(checked.count({std::min(P.a, P.b), std::max(P.a, P.b)})) << P.a << " " << P.b;
+    const auto &A = R.links[P.a], &B = R.links[P.b];
+    robot_candidates_against_attachment += !A.attachment && B.attachment;
+    for (int c = P.begin; c < P.end; ++c) {
+      const auto& C = R.candidates[c];
+      EXPECT_GE(C.sphere, A.begin);
+      EXPECT_LT(C.sphere, A.end);
+      const float cr = R.r[C.sphere] + B.radius;
+      EXPECT_EQ(C.rr, cr * cr);
+      for (int k = C.begin; k < C.end; ++k) {
+        EXPECT_GE(R.partners[k], B.begin);
+        EXPECT_LT(R.partners[k], B.end);
+        const float pr = R.r[C.sphere] + R.r[R.partners[k]];
+        EXPECT_EQ(R.partner_rr[k], pr * pr);
+        ++tested;
+      }
+    }
+  }
+  EXPECT_EQ(kept_sphere_pairs(R).size(), tested);
+  EXPECT_GT(robot_candidates_against_attachment, 0);
+}
+
+// Configurations on the boundary between colliding and free (bisected between a colliding and a
+// free configuration along the straight segment, 24 steps): the maze's pen and the robot, no
+// obstacles, against a brute-force double check of every self and pen pair (links on the pen's body
+// skipped, as the checker does), lanes within the band skipped.
+TYPED_TEST(Robot, NearContactAgreesWithBruteForce) {
+  using V = TypeParam;
+  constexpr int W = simd::width<V>;
+  const auto model = panda();
+  const std::string f = shared_dir() + "/benchmarks/mcvamp/maze_scene.json";
+  const auto atts = load_scene_attachments(f, *model);
+  ASSERT_EQ(atts.size(), 1u);
+  const CollisionModel cm(model, std::make_shared<const Environment>(), atts);
+  CollisionScratch<V> scratch(cm);
+  const int pen_body = model->frames[model->frame_index(atts[0].frame)].body;
+  // +1 colliding, 0 free, -1 within the band.
+  auto reference = [&](const std::vector<double>& q) {
+    int rc = 0;
+    const auto sp = world_spheres(*model, q, &atts[0], &rc);
+    bool hit = false, band = false;
+    auto gap = [&](int s, int t) {
+      const Vec3d d = sp[s].c - sp[t].c;
+      const double g = std::sqrt(dot(d, d)) - sp[s].r - sp[t].r;
+      hit = hit || g < 0;
+      band = band || std::abs(g) < kBand;
+    };
+    for (const auto& [a, b] : model->self_pairs) {
+      const CollisionLink &la = model->collision_links[a], &lb = model->collision_links[b];
+      for (int s = la.sphere_begin; s < la.sphere_end; ++s)
+        for (int t = lb.sphere_begin; t < lb.sphere_end; ++t) gap(s, t);
+    }
+    const auto& touch = atts[0].touch_links;
+    for (int s = rc; s < static_cast<int>(sp.size()); ++s)
+      for (int t = 0; t < rc; ++t)
+        if (sp[t].body != pen_body && std::find(touch.begin(), touch.end(), sp[t].link) == touch.end()) gap(s, t);
+    return band ? -1 : hit ? 1 : 0;
+  };
+  std::mt19937 rng(31 + W);
+  std::vector<std::vector<double>> near;
+  int tries = 0;
+  while (near.size() < 1024 && tries++ < 100000) {
+    auto a = random_configuration(*model, rng), b = random_configuration(*model, rng);
+    const int ra = reference(a), rb = reference(b);
+    if (ra < 0 || rb < 0 || ra == rb) continue;
+    if (ra == 1) std::swap(a, b);  // a free, b colliding
+    for (int step = 0; step < 24; ++step) {
+      std::vector<double> mid(a.size());
+      for (std::size_t j = 0; j < a.size(); ++j) mid[j] = static_cast<float>(0.5 * (a[j] + b[j]));
+      const int rm = reference(mid);
+      if (rm < 0) break;
+      (rm == 1 ? b : a) = mid;
+    }
+    near.push_back(a);
+    near.push_back(b);
+  }
+  ASSERT_EQ(near.size(), 1024u);
+  int cases = 0, colliding = 0, in_band = 0;
+  for (std::size_t first = 0; first + W <= near.size(); first += W) {
+    const std::vector<std::vector<double>> qs(near.begin() + first, near.begin() + first + W);
+    const auto q = pack_lanes<V>(qs);
+    const std::uint32_t valid = simd::bits<V>(cm.valid(q.data(), scratch));
+    for (int i = 0; i < W; ++i) {
+      const int v = reference(qs[i]);
+      ++cases;
+      if (v < 0) {
+        ++in_band;
+        continue;
+      }
+      colliding += v;
+      EXPECT_EQ(v == 0, bool((valid >> i) & 1u)) << "configuration " << first + i;
+    }
+  }
+  std::cout << "[ lanes " << W << " ] near contact: " << cases << " configurations, " << colliding << " colliding, " << in_band
+            << " within the band\n";
+  EXPECT_GT(colliding, cases / 4);
+  EXPECT_LT(colliding, cases * 3 / 4);
+}
+
 // The checker drops the sphere pairs of checked link pairs that its reach analysis proves can never
 // touch within the joint limits. Sample configurations biased to the limits (where links fold
 // closest): no dropped pair may ever overlap, and the analysis must drop something.
@@ -430,16 +558,13 @@ TEST(Robot, DroppedSpherePairsNeverTouch) {
   const Attachment att = pen();
   const CollisionModel cm(model, std::make_shared<const Environment>(), {att});
   const auto& R = cm.packed_robot();
-  std::set<std::pair<int, int>> kept;
-  for (const auto& P : R.pairs)
-    for (int c = P.begin; c < P.end; ++c)
-      for (int k = R.candidates[c].begin; k < R.candidates[c].end; ++k) kept.insert({R.candidates[c].sphere, R.partners[k]});
+  const std::set<std::pair<int, int>> kept = kept_sphere_pairs(R);
   std::vector<std::pair<int, int>> dropped;
   for (const auto* pairs : {&R.self_pairs, &R.attach_pairs})
     for (const auto& [a, b] : *pairs)
       for (int i = R.links[a].begin; i < R.links[a].end; ++i)
         for (int j = R.links[b].begin; j < R.links[b].end; ++j)
-          if (!kept.count({i, j})) dropped.emplace_back(i, j);
+          if (!kept.count({std::min(i, j), std::max(i, j)})) dropped.emplace_back(i, j);
   ASSERT_GT(dropped.size(), 100u);
   std::mt19937 rng(17);
   std::uniform_int_distribution<int> pick(0, 2);
@@ -467,14 +592,7 @@ TEST(Robot, DroppedSpherePairsNeverTouch) {
 // robot gets the same pairs, and a robot with other joint limits gets its own analysis.
 TEST(Robot, PairAnalysisCacheKeepsRobotsApart) {
   const auto env = std::make_shared<const Environment>();
-  auto lists = [](const CollisionModel& cm) {
-    const auto& R = cm.packed_robot();
-    std::set<std::pair<int, int>> kept;
-    for (const auto& P : R.pairs)
-      for (int c = P.begin; c < P.end; ++c)
-        for (int k = R.candidates[c].begin; k < R.candidates[c].end; ++k) kept.insert({R.candidates[c].sphere, R.partners[k]});
-    return kept;
-  };
+  auto lists = [](const CollisionModel& cm) { return kept_sphere_pairs(cm.packed_robot()); };
   const auto full = lists(CollisionModel(panda(), env, {pen()}));
   Model narrow = *panda();
   narrow.dofs[5].lower = 1.5;  // joint 6 nearly fixed: link 5 and the hand stay apart

@@ -159,7 +159,7 @@ ProjectionSettings projection_settings_from_json(const json& j, const std::strin
   const json& o = j["settings"];
   const std::string w = where + ": settings";
   if (!o.is_object()) throw Error(w + " must be an object");
-  check_keys(o, {"method", "combination", "rate", "damping", "tolerance", "max_iterations", "max_step", "max_distance"}, w);
+  check_keys(o, {"method", "combination", "rate", "damping", "tolerance", "max_iterations", "max_step", "max_distance", "reduce_rows"}, w);
   if (o.contains("method")) {
     if (!o["method"].is_string()) throw Error(w + ".method must be a string");
     s.method = projection_method_from_string(o["method"].get<std::string>());
@@ -186,6 +186,10 @@ ProjectionSettings projection_settings_from_json(const json& j, const std::strin
   }
   if (o.contains("max_step")) s.max_step = number(o["max_step"], w + ".max_step");
   if (o.contains("max_distance")) s.max_distance = number(o["max_distance"], w + ".max_distance");
+  if (o.contains("reduce_rows")) {
+    if (!o["reduce_rows"].is_boolean()) throw Error(w + ".reduce_rows must be true or false");
+    s.reduce_rows = o["reduce_rows"].get<bool>();
+  }
   if (o.contains("max_iterations")) {
     if (!o["max_iterations"].is_number_integer() || o["max_iterations"].get<long>() < 1)
       throw Error(w + ".max_iterations must be an integer >= 1");

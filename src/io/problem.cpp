@@ -172,6 +172,7 @@ std::vector<Settable> settables(Problem& p) {
           {"projection.stacked_damping", Settable::Real, &o.stacked_damping},
           {"projection.max_distance", Settable::Real, &o.max_distance},
           {"projection.max_step", Settable::Real, &o.max_step},
+          {"projection.reduce_rows", Settable::Bool, &o.reduce_rows},
           {"projection.seed_distance", Settable::Real, &p.seed_distance}};
 }
 

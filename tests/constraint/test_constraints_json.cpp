@@ -206,3 +206,16 @@ TEST(Cli, ProjectDigitStack) {
 
 }  // namespace
 }  // namespace vcmp
+
+namespace vcmp {
+TEST(ConstraintsJson, ReduceRowsSetting) {
+  EXPECT_TRUE(projection_settings_from_json(nlohmann::json::object(), "s.json").reduce_rows);  // the default
+  EXPECT_FALSE(projection_settings_from_json(nlohmann::json{{"settings", {{"reduce_rows", false}}}}, "s.json").reduce_rows);
+  try {
+    projection_settings_from_json(nlohmann::json{{"settings", {{"reduce_rows", "no"}}}}, "s.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("settings.reduce_rows"), std::string::npos) << e.what();
+  }
+}
+}  // namespace vcmp

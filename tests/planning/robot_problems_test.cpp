@@ -542,3 +542,40 @@ TEST(RobotProblems, DirectEdgeFirst) {
   }
   std::printf("direct edge solved %d of %d, the other %d unchanged\n", direct, total, same);
 }
+
+// projection.reduce_rows (default true) steps a pose constraint on its binding rows only; the rows
+// it leaves out are zero, so whole plans are the same as with all six rows: line problems with the
+// orientation free and held, and maze problems (pen, height and roll/pitch held).
+TEST(RobotProblems, ReducedRowsPlanTheSamePaths) {
+  const std::string lines = std::string(VCMP_SOURCE_DIR) + "/examples/benchmarks/";
+  std::vector<std::string> imports;
+  for (const char* file : {"lines.json", "lines_held.json"})  // the lp and lpo suites
+    for (int index : {3, 20, 41})
+      imports.push_back(R"({"import": {"format": "mcvamp-line", "problems": ")" + lines + file + R"(", "index": )" + std::to_string(index) +
+                        R"(, "keep_orientation": )" + (file[5] == '.' ? "false" : "true") + "}}");
+  for (int index : {1, 17})
+    imports.push_back(R"({"import": {"format": "mcvamp-maze", "problems": ")" + kMcvamp + R"(maze_pen_problems.json", "scene": ")" +
+                      kMcvamp + R"(maze_scene.json", "index": )" + std::to_string(index) + "}}");
+  long iterations = 0;
+  for (const auto& text : imports) {
+    for (int seed : {1, 2}) {
+      SCOPED_TRACE(text + ", seed " + std::to_string(seed));
+      planning::PlanResult r[2];
+      for (int reduce = 0; reduce < 2; ++reduce) {
+        const Problem p = load_problem_string(text, "import.json", kExamples,
+                                              {"seed=" + std::to_string(seed), "time_limit=60", "max_iterations=200000",
+                                               std::string("projection.reduce_rows=") + (reduce ? "true" : "false")});
+        ASSERT_EQ(p.projection.reduce_rows, reduce == 1);
+        r[reduce] = plan(p);
+        ASSERT_TRUE(r[reduce].solved()) << r[reduce].reason;
+        if (reduce) expect_valid(p, r[reduce]);
+      }
+      EXPECT_EQ(r[0].iterations, r[1].iterations);
+      EXPECT_EQ(r[0].nodes, r[1].nodes);
+      EXPECT_EQ(r[0].path, r[1].path);
+      iterations += r[1].iterations;
+    }
+  }
+  EXPECT_GT(iterations, 2 * static_cast<long>(imports.size()));  // searches, not only direct edges
+  EXPECT_THROW(load_problem_string(imports[0], "import.json", kExamples, {"projection.reduce_rows=1"}), Error);
+}

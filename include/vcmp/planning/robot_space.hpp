@@ -28,6 +28,7 @@ struct ProjectionOptions {
   double stacked_damping = 1e-3;  // lambda for a stacked set (float Cholesky of the larger, coupled J J^T)
   double max_step = 0.5;          // longest joint-space step per iteration (divergence guard)
   double max_distance = 0.0;      // a lane farther than this from its seed fails (<= 0: no limit)
+  bool reduce_rows = true;        // ProjectionSettings::reduce_rows (the same results, fewer rows per step)
 
   /// The projection settings for a constraint set: Stacked for several constraints (coupled stacks
   /// converge in far fewer steps than cyclically), Cyclic (the same thing) for one. With 1e-6 the
@@ -41,6 +42,7 @@ struct ProjectionOptions {
     s.damping = s.combination == ProjectionCombination::Stacked ? stacked_damping : damping;
     s.max_step = max_step;
     s.max_distance = max_distance;
+    s.reduce_rows = reduce_rows;
     return s;
   }
 };

@@ -1,6 +1,8 @@
 // Forward kinematics with all sphere centres (forward_kinematics_spheres; fk_then_spheres is the
 // two-pass forward_kinematics + sphere_centres; fk_sphere_centres is forward_kinematics_sphere_centres,
-// sphere centres without link poses), and one frame Jacobian, per configuration, at lane
+// sphere centres without link poses), link poses alone (fk: forward_kinematics; fk_chain:
+// forward_kinematics_chain of one frame's chain; fk_bodies: forward_kinematics_bodies of that chain),
+// and one frame Jacobian, per configuration, at lane
 // widths 16, 8 and 1, for the built-in Panda and for Digit (floating base). items/s counts
 // configurations, so ns per configuration = 1e9 / items_per_second.
 #include <benchmark/benchmark.h>
@@ -62,6 +64,29 @@ void fk_spheres(benchmark::State& state, const std::string& name) {
   state.counters["spheres"] = m.sphere_count();
 }
 
+enum class Poses { all, chain, bodies };
+
+template <class V, Poses P>
+void fk_poses(benchmark::State& state, const std::string& name, const std::string& frame) {
+  const Model& m = robot(name);
+  KinematicsData<V> d(m);
+  const auto qs = batches<V>(m);
+  std::vector<int> chain;
+  for (int b = m.frames[m.frame_index(frame)].body; b >= 0; b = m.bodies[b].parent) chain.insert(chain.begin(), b);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    if constexpr (P == Poses::all)
+      forward_kinematics(m, qs[i++ & 63].data(), d);
+    else if constexpr (P == Poses::chain)
+      forward_kinematics_chain(m, qs[i++ & 63].data(), d, chain);
+    else
+      forward_kinematics_bodies(m, qs[i++ & 63].data(), d, chain);
+    benchmark::DoNotOptimize(d.body_pose.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * simd::width<V>);
+}
+
 template <class V>
 void frame_jac(benchmark::State& state, const std::string& name, const std::string& frame) {
   const Model& m = robot(name);
@@ -80,17 +105,24 @@ void frame_jac(benchmark::State& state, const std::string& name, const std::stri
 }
 
 // Named per lane width (BENCHMARK_CAPTURE takes no template arguments).
-#define VCMP_KINEMATICS_BENCH(W, V)                                                                           \
-  void fk_spheres_##W(benchmark::State& s, const char* r) { fk_spheres<V>(s, r); }                            \
-  void fk_then_spheres_##W(benchmark::State& s, const char* r) { fk_spheres<V, Pass::two>(s, r); }            \
-  void fk_sphere_centres_##W(benchmark::State& s, const char* r) { fk_spheres<V, Pass::centres_only>(s, r); } \
-  void frame_jacobian_##W(benchmark::State& s, const char* r, const char* f) { frame_jac<V>(s, r, f); }       \
-  BENCHMARK_CAPTURE(fk_spheres_##W, panda, "panda");                                                          \
-  BENCHMARK_CAPTURE(fk_spheres_##W, digit, "digit");                                                          \
-  BENCHMARK_CAPTURE(fk_then_spheres_##W, panda, "panda");                                                     \
-  BENCHMARK_CAPTURE(fk_sphere_centres_##W, panda, "panda");                                                   \
-  BENCHMARK_CAPTURE(fk_sphere_centres_##W, digit, "digit");                                                   \
-  BENCHMARK_CAPTURE(frame_jacobian_##W, panda_grasptarget, "panda", "panda_grasptarget");                     \
+#define VCMP_KINEMATICS_BENCH(W, V)                                                                              \
+  void fk_spheres_##W(benchmark::State& s, const char* r) { fk_spheres<V>(s, r); }                               \
+  void fk_then_spheres_##W(benchmark::State& s, const char* r) { fk_spheres<V, Pass::two>(s, r); }               \
+  void fk_sphere_centres_##W(benchmark::State& s, const char* r) { fk_spheres<V, Pass::centres_only>(s, r); }    \
+  void frame_jacobian_##W(benchmark::State& s, const char* r, const char* f) { frame_jac<V>(s, r, f); }          \
+  void fk_##W(benchmark::State& s, const char* r, const char* f) { fk_poses<V, Poses::all>(s, r, f); }           \
+  void fk_chain_##W(benchmark::State& s, const char* r, const char* f) { fk_poses<V, Poses::chain>(s, r, f); }   \
+  void fk_bodies_##W(benchmark::State& s, const char* r, const char* f) { fk_poses<V, Poses::bodies>(s, r, f); } \
+  BENCHMARK_CAPTURE(fk_##W, panda, "panda", "panda_grasptarget");                                                \
+  BENCHMARK_CAPTURE(fk_chain_##W, panda_grasptarget, "panda", "panda_grasptarget");                              \
+  BENCHMARK_CAPTURE(fk_chain_##W, digit_left_toe_roll, "digit", "left_toe_roll");                                \
+  BENCHMARK_CAPTURE(fk_bodies_##W, panda_grasptarget, "panda", "panda_grasptarget");                             \
+  BENCHMARK_CAPTURE(fk_spheres_##W, panda, "panda");                                                             \
+  BENCHMARK_CAPTURE(fk_spheres_##W, digit, "digit");                                                             \
+  BENCHMARK_CAPTURE(fk_then_spheres_##W, panda, "panda");                                                        \
+  BENCHMARK_CAPTURE(fk_sphere_centres_##W, panda, "panda");                                                      \
+  BENCHMARK_CAPTURE(fk_sphere_centres_##W, digit, "digit");                                                      \
+  BENCHMARK_CAPTURE(frame_jacobian_##W, panda_grasptarget, "panda", "panda_grasptarget");                        \
   BENCHMARK_CAPTURE(frame_jacobian_##W, digit_left_toe_roll, "digit", "left_toe_roll");
 
 #if defined(__AVX512F__)

@@ -613,6 +613,97 @@ TEST(Projection, JacobianRowsEqualFullRows) {
   jacobian_rows_equal_full<simd::Default>();
 }
 
+// The projector's residual of a world-referenced pose with free rotation computes the origin of
+// the constraint's frame alone (frame_point_times; no rotation, no log map), multiplying by the
+// constant offsets and target without their zero entries (ConstantPose): evaluate_residual /
+// evaluate_jacobian / evaluate_jacobian_rows give the plain products' residual and evaluate()'s
+// values after forward_kinematics exactly; so do the held orientations, the offset off the last
+// joint's axis and the turned and general offsets.
+template <class V>
+void constant_pose_residuals_equal_full() {
+  const auto& plane = problem(0);
+  const std::shared_ptr<const Model> model = plane.set->model_ptr();
+  const Constraint& pc = (*plane.set)[0];
+  using A6 = std::array<double, 6>;
+  const A6 free_lo{-10, -1e-4, -1e-4, -1000, -1000, -1000}, free_hi{10, 1e-4, 1e-4, 1000, 1000, 1000};
+  const A6 held_lo{-10, -1e-4, -1e-4, -1e-4, -1e-4, -1e-4}, held_hi{10, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4};
+  Transformd off_axis = Transformd::identity(), turned = Transformd::identity(), general = Transformd::identity();
+  off_axis.p[0] = 0.05;
+  turned.r = {0, -1, 0, 1, 0, 0, 0, 0, 1};  // turns the point's frame, leaves its origin
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  general.r = {c, 0, s, 0, 1, 0, -s, 0, c};
+  general.p = {0.01, -0.02, 0.03};
+  struct Case {
+    const char* name;
+    std::shared_ptr<ConstraintSet> set;
+  };
+  std::vector<Case> cases;
+  auto add = [&](const char* name, const std::string& frame, const Transformd& offset, const Transformd& target, const A6& lo,
+                 const A6& hi) {
+    auto set = std::make_shared<ConstraintSet>(model);
+    set->add_task_space("tsr", frame, offset, target, lo, hi);
+    cases.push_back({name, set});
+  };
+  ASSERT_TRUE(pc.rotation_free);
+  add("plane", "panda_grasptarget", pc.offset, pc.target, A6{pc.lower[0], pc.lower[1], pc.lower[2], pc.lower[3], pc.lower[4], pc.lower[5]},
+      A6{pc.upper[0], pc.upper[1], pc.upper[2], pc.upper[3], pc.upper[4], pc.upper[5]});
+  add("line, free rotation", "panda_grasptarget", Transformd::identity(), pc.target, free_lo, free_hi);
+  add("line, turned offset", "panda_grasptarget", turned, pc.target, free_lo, free_hi);
+  add("line, link 7 origin", "panda_link7", Transformd::identity(), pc.target, free_lo, free_hi);
+  add("off the axis", "panda_grasptarget", off_axis, pc.target, free_lo, free_hi);
+  add("general offset and target", "panda_grasptarget", general, compose(pc.target, general), free_lo, free_hi);
+  add("orientation held", "panda_grasptarget", Transformd::identity(), pc.target, held_lo, held_hi);
+  add("orientation held, general", "panda_grasptarget", general, compose(general, pc.target), held_lo, held_hi);
+  for (const Case& k : cases) {
+    const ConstraintSet& set = *k.set;
+    const int n = set.dof();
+    EvalScratch<V> ref(set), split(set);
+    std::vector<V> e1(6), e2(6), J1(6 * n, V(0)), J2(6 * n, V(0)), Jr(6 * n, V(0));
+    for (int trial = 0; trial < 6; ++trial) {
+      const auto q = testing::pack<V>(problems::seeds(plane, simd::width<V>, trial < 3 ? 0.3 : 1.0, 700 + trial), 0);
+      forward_kinematics(*model, q.data(), *ref.kin);
+      forward_kinematics(*model, q.data(), *split.kin);
+      evaluate(set, set[0], q.data(), ref, e1.data(), J1.data());
+      evaluate_residual(set, 0, q.data(), split, e2.data());
+      evaluate_jacobian(set, 0, q.data(), split, J2.data());
+      const int rows[3] = {1, 2, 4};
+      evaluate_jacobian_rows(set, 0, split, rows, 3, Jr.data());
+      // The reference: the residual from the plain products with the lifted constants (as before
+      // ConstantPose), the identities skipped.
+      const Constraint& cc = set[0];
+      const Frame& fr = model->frames[cc.frame];
+      Transform<V> H =
+          detail::is_identity(fr.offset) ? ref.kin->body_pose[fr.body] : compose(ref.kin->body_pose[fr.body], lift<V>(fr.offset));
+      if (!detail::is_identity(cc.offset)) H = compose(H, lift<V>(cc.offset));
+      const Transform<V> E = compose(inverse(lift<V>(cc.target)), H);
+      V theta;
+      const Vec3<V> phi = so3::log(E.r, &theta);
+      const V f[6] = {E.p[0], E.p[1], E.p[2], phi.x, phi.y, phi.z};
+      V expected[6];
+      detail::hinge_residual(cc, f, expected);
+      for (int l = 0; l < simd::width<V>; ++l) {
+        for (int r = 0; r < 6; ++r)
+          ASSERT_EQ(simd::lane(e1[r], l), simd::lane(expected[r], l)) << k.name << " residual row " << r << " against the plain products";
+        for (int r = 0; r < 6; ++r) ASSERT_EQ(simd::lane(e1[r], l), simd::lane(e2[r], l)) << k.name << " residual row " << r;
+        for (int i = 0; i < 6 * n; ++i) ASSERT_EQ(simd::lane(J1[i], l), simd::lane(J2[i], l)) << k.name << " Jacobian entry " << i;
+        for (int t = 0; t < 3; ++t)
+          for (int col : set[0].cols)
+            ASSERT_EQ(simd::lane(Jr[t * n + col], l), simd::lane(J1[rows[t] * n + col], l)) << k.name << " row " << rows[t];
+      }
+    }
+  }
+}
+TEST(Projection, ConstantPoseResidualsEqualFull) {
+  constant_pose_residuals_equal_full<double>();
+  constant_pose_residuals_equal_full<simd::Lanes<1>>();
+#if defined(__AVX2__)
+  constant_pose_residuals_equal_full<simd::Lanes<8>>();
+#endif
+#if defined(__AVX512F__)
+  constant_pose_residuals_equal_full<simd::Lanes<16>>();
+#endif
+}
+
 TEST(Projection, SplitEvaluationEqualsEvaluate) {
   split_evaluation_equals_evaluate<double>();
   split_evaluation_equals_evaluate<simd::Default>();

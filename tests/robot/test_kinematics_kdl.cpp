@@ -84,7 +84,15 @@ struct Errors {
   double fused = 0;        // forward_kinematics_spheres against the two-pass result
   double centres = 0;      // forward_kinematics_sphere_centres against the two-pass result
   double centres_kdl = 0;  // forward_kinematics_sphere_centres against KDL
+  double chain = 0;        // forward_kinematics_chain (each frame's chain) against forward_kinematics
 };
+
+/// The non-constant bodies of frame f's chain, root first.
+std::vector<int> chain_of(const Model& m, int f) {
+  std::vector<int> bodies;
+  for (int b = m.frames[f].body; b >= 0; b = m.bodies[b].parent) bodies.insert(bodies.begin(), b);
+  return bodies;
+}
 
 Expected expected(const Robot& r, const KdlReference& ref, const std::vector<UrdfSphere>& spheres, const std::vector<double>& q) {
   const Model& m = r.model;
@@ -125,7 +133,7 @@ void compare(const Robot& r, const std::vector<std::vector<double>>& qs, std::si
   const Model& m = r.model;
   const int nd = m.dof_count();
   const int b = base_index(m);
-  KinematicsData<V> d(m), fused(m), centres(m);
+  KinematicsData<V> d(m), fused(m), centres(m), chain(m);
   for (auto& t : centres.body_pose)  // poses it does not store must not be read: make them garbage
     if (!centres.steps[&t - centres.body_pose.data()].constant) t = lift<V>(Transformd{{7, 7, 7, 7, 7, 7, 7, 7, 7}, {7, 7, 7}});
   std::vector<V> J(6 * nd);
@@ -152,6 +160,20 @@ void compare(const Robot& r, const std::vector<std::vector<double>>& qs, std::si
         err.centres = std::max({err.centres, static_cast<double>(std::abs(simd::lane(d.sx[k], l) - simd::lane(centres.sx[k], l))),
                                 static_cast<double>(std::abs(simd::lane(d.sy[k], l) - simd::lane(centres.sy[k], l))),
                                 static_cast<double>(std::abs(simd::lane(d.sz[k], l) - simd::lane(centres.sz[k], l)))});
+    // Each frame's chain alone (forward_kinematics_chain): the same numbers as forward_kinematics.
+    for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) {
+      const std::vector<int> bodies = chain_of(m, f);
+      for (std::size_t b = 0; b < chain.body_pose.size(); ++b)  // stale values must not be read: garbage
+        if (!chain.steps[b].constant) chain.body_pose[b] = lift<V>(Transformd{{7, 7, 7, 7, 7, 7, 7, 7, 7}, {7, 7, 7}});
+      forward_kinematics_chain(m, q.data(), chain, bodies);
+      for (const int b : bodies)
+        for (int i = 0; i < 12; ++i) {
+          const auto& x = i < 9 ? d.body_pose[b].r[i] : d.body_pose[b].p[i - 9];
+          const auto& y = i < 9 ? chain.body_pose[b].r[i] : chain.body_pose[b].p[i - 9];
+          for (int l = 0; l < simd::width<V>; ++l)
+            err.chain = std::max(err.chain, static_cast<double>(std::abs(simd::lane(x, l) - simd::lane(y, l))));
+        }
+    }
     for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) {
       const Transform<V> t = frame_pose(m, d, f);
       frame_jacobian(m, d, f, J.data());
@@ -228,7 +250,26 @@ TEST_P(KdlTest, PosesJacobiansAndSpheresMatchKdlAtEveryLaneWidth) {
     EXPECT_LT(e.centres_kdl, tol) << name << ": forward_kinematics_sphere_centres";
     EXPECT_EQ(e.fused, 0.0) << name << ": forward_kinematics_spheres differs from forward_kinematics + sphere_centres";
     EXPECT_EQ(e.centres, 0.0) << name << ": forward_kinematics_sphere_centres differs from forward_kinematics + sphere_centres";
+    EXPECT_EQ(e.chain, 0.0) << name << ": forward_kinematics_chain differs from forward_kinematics";
   }
+}
+
+// The KDL comparison above covers both origin paths of the kinematics: the Panda's joint origins
+// are all signed column permutations (multiples of 90 degrees), Digit's include general rotations.
+TEST(KinematicsStructure, RobotsUnderTestCoverPermutedAndGeneralOrigins) {
+  auto columns = [](const std::string& name) {
+    const Robot r = make_robot(name);
+    const KinematicsData<float> d(r.model);
+    std::pair<int, int> n{0, 0};  // permuted, general columns of moving bodies' origins
+    for (const int b : d.moving)
+      for (int j = 0; j < 3; ++j) ++(d.steps[b].src[j] >= 0 ? n.first : n.second);
+    return n;
+  };
+  const auto panda = columns("panda");
+  EXPECT_GT(panda.first, 0);
+  EXPECT_EQ(panda.second, 0);
+  const auto digit = columns("digit");
+  EXPECT_GT(digit.second, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Robots, KdlTest, ::testing::ValuesIn(robot_names()), [](const auto& info) { return info.param; });

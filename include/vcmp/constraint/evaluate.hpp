@@ -1,6 +1,8 @@
 // Batched evaluation of one constraint: hinged residual and Jacobian, for any lane type.
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <vector>
@@ -10,6 +12,106 @@
 #include "vcmp/robot/kinematics.hpp"
 
 namespace vcmp {
+
+/// A constant transform in the lane scalar S, with the structure of its rotation, for products
+/// with batched poses that leave out its zero entries (compose_constant, constant_apply): the
+/// numbers of compose() / apply() with the lifted transform, the sign of a zero
+/// aside (a term a * 0 adds only a zero). Most frame offsets and targets turn by multiples of 90
+/// degrees or about one axis, so most entries are zero.
+template <class S>
+struct ConstantPose {
+  S r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, p[3] = {0, 0, 0};
+  bool identity = true;
+  std::uint8_t col[3] = {1, 2, 4}, row[3] = {1, 2, 4};  // bit k of col[j]: r[3k + j] != 0; of row[i]: r[3i + k] != 0
+  std::uint8_t p_mask = 0;                              // bit k: p[k] != 0
+  ConstantPose() = default;
+  explicit ConstantPose(const Transformd& t) {
+    const Transformd id = Transformd::identity();
+    identity = t.r == id.r && t.p == id.p;
+    for (int i = 0; i < 9; ++i) r[i] = static_cast<S>(t.r[i]);
+    for (int i = 0; i < 3; ++i) p[i] = static_cast<S>(t.p[i]);
+    set_masks();
+  }
+  /// The inverse, as inverse(lift(t)) computes it in S.
+  ConstantPose inverse() const {
+    ConstantPose o;
+    o.identity = identity;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) o.r[3 * i + j] = r[3 * j + i];
+    for (int i = 0; i < 3; ++i) o.p[i] = -simd::fma(r[i], p[0], simd::fma(r[3 + i], p[1], r[6 + i] * p[2]));
+    o.set_masks();
+    return o;
+  }
+
+ private:
+  void set_masks() {
+    for (int k = 0; k < 3; ++k) {
+      col[k] = row[k] = 0;
+      for (int t = 0; t < 3; ++t) {
+        if (r[3 * t + k] != S(0)) col[k] |= static_cast<std::uint8_t>(1u << t);
+        if (r[3 * k + t] != S(0)) row[k] |= static_cast<std::uint8_t>(1u << t);
+      }
+    }
+    p_mask = 0;
+    for (int k = 0; k < 3; ++k)
+      if (p[k] != S(0)) p_mask |= static_cast<std::uint8_t>(1u << k);
+  }
+};
+
+/// compose(a, lift(b)) without b's zero entries.
+template <class V>
+Transform<V> compose_constant(const Transform<V>& a, const ConstantPose<simd::Scalar<V>>& b) {
+  if (b.identity) return a;  // compose() with the identity gives a
+  Transform<V> o;
+  for (int j = 0; j < 3; ++j) {
+    V x = V(0), y = V(0), z = V(0);
+    bool first = true;
+    for (int k = 2; k >= 0; --k) {  // compose()'s order: the k = 2 product innermost
+      if (!(b.col[j] >> k & 1u)) continue;
+      const V w = V(b.r[3 * k + j]);
+      if (first) {
+        x = a.r[k] * w, y = a.r[3 + k] * w, z = a.r[6 + k] * w;
+        first = false;
+      } else {
+        x = simd::fma(a.r[k], w, x), y = simd::fma(a.r[3 + k], w, y), z = simd::fma(a.r[6 + k], w, z);
+      }
+    }
+    o.r[j] = x, o.r[3 + j] = y, o.r[6 + j] = z;
+  }
+  V x = a.p[0], y = a.p[1], z = a.p[2];
+  for (int k = 2; k >= 0; --k) {  // apply(a, b.p)
+    if (!(b.p_mask >> k & 1u)) continue;
+    const V w = V(b.p[k]);
+    x = simd::fma(a.r[k], w, x), y = simd::fma(a.r[3 + k], w, y), z = simd::fma(a.r[6 + k], w, z);
+  }
+  o.p = {x, y, z};
+  return o;
+}
+
+/// apply(lift(b), v) without b's zero entries.
+template <class V>
+Vec3<V> constant_apply(const ConstantPose<simd::Scalar<V>>& b, const Vec3<V>& v) {
+  const V in[3] = {v.x, v.y, v.z};
+  V out[3];
+  for (int i = 0; i < 3; ++i) {
+    V acc = V(b.p[i]);
+    for (int k = 2; k >= 0; --k)
+      if (b.row[i] >> k & 1u) acc = simd::fma(V(b.r[3 * i + k]), in[k], acc);
+    out[i] = acc;
+  }
+  return {out[0], out[1], out[2]};
+}
+
+/// A pose constraint's constants in the lane scalar, for the projector's residual of a
+/// world-referenced pose with free rotation: the offset of its frame, its own offset and the
+/// target's inverse.
+template <class S>
+struct PoseConstants {
+  ConstantPose<S> frame_offset, offset, target_inverse;
+  PoseConstants() = default;
+  PoseConstants(const Model& m, const Constraint& c)
+      : frame_offset(m.frames[c.frame].offset), offset(c.offset), target_inverse(ConstantPose<S>(c.target).inverse()) {}
+};
 
 /// What a constraint's residual evaluation leaves for its Jacobian (evaluate_residual, then
 /// evaluate_jacobian at the same q): the raw values and the intermediate quantities of its kind.
@@ -32,6 +134,7 @@ struct EvalScratch {
   // CoM constraints: each body's centre of mass in the world (the residual's, reused by the
   // Jacobian) and the sub-tree moments of the Jacobian.
   std::vector<Vec3<V>> com_p, moment;
+  std::vector<PoseConstants<simd::Scalar<V>>> pose;  // per constraint of the set (pose constraints)
   explicit EvalScratch(const ConstraintSet& set) {
     const int nd = set.dof();
     if (set.model()) {
@@ -39,6 +142,9 @@ struct EvalScratch {
       com_p.resize(set.model()->bodies.size());
       moment.resize(set.model()->bodies.size());
     }
+    for (const Constraint& c : set.constraints())
+      pose.push_back(set.model() && c.type == ConstraintType::Pose ? PoseConstants<simd::Scalar<V>>(*set.model(), c)
+                                                                   : PoseConstants<simd::Scalar<V>>());
     ja.assign(6 * nd, V(0));
     jb.assign(6 * nd, V(0));
     value.assign(std::max(set.max_rows(), 6), V(0));
@@ -101,11 +207,50 @@ Transform<V> frame_pose_times(const Model& m, const KinematicsData<V>& kin, int 
   return t;
 }
 
+/// frame_pose(frame) * offset from the constants of a pose constraint's frame (F) and offset (O):
+/// frame_pose_times' numbers, the sign of a zero aside.
+template <class V>
+Transform<V> frame_pose_times(const Model& m, const KinematicsData<V>& kin, int frame, const ConstantPose<simd::Scalar<V>>& F,
+                              const ConstantPose<simd::Scalar<V>>& O) {
+  return compose_constant(compose_constant(kin.body_pose[m.frames[frame].body], F), O);
+}
+
+/// The origin of frame_pose_times(frame, F, O) (the same numbers, the sign of a zero aside),
+/// without its rotation when O does not move the origin: only the columns of the body's rotation
+/// along which F moves the origin are read.
+template <class V>
+Vec3<V> frame_point_times(const Model& m, const KinematicsData<V>& kin, int frame, const ConstantPose<simd::Scalar<V>>& F,
+                          const ConstantPose<simd::Scalar<V>>& O) {
+  if (O.p_mask != 0) return translation(frame_pose_times(m, kin, frame, F, O));
+  const Transform<V>& t = kin.body_pose[m.frames[frame].body];
+  V x = t.p[0], y = t.p[1], z = t.p[2];
+  for (int k = 2; k >= 0; --k) {  // apply(t, F.p)
+    if (!(F.p_mask >> k & 1u)) continue;
+    const V w = V(F.p[k]);
+    x = simd::fma(t.r[k], w, x), y = simd::fma(t.r[3 + k], w, y), z = simd::fma(t.r[6 + k], w, z);
+  }
+  return {x, y, z};
+}
+
 /// `skip_free_rotation` and c.rotation_free: the rotation rows' raw values are written as zero
 /// (their bounds hold either way, so the residual and the hinged Jacobian are unchanged) and the log
 /// map is not computed; the position rows are the same values.
 template <class V>
-void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, EvalCache<V>& k, bool skip_free_rotation = false) {
+void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>& kin, const PoseConstants<simd::Scalar<V>>& pc,
+                   EvalCache<V>& k, bool skip_free_rotation = false) {
+  const ConstantPose<simd::Scalar<V>>& Ti = pc.target_inverse;
+  if (skip_free_rotation && c.rotation_free && c.base_frame < 0) {  // the origin of H only
+    for (int i = 0; i < 9; ++i) k.M[i] = V(Ti.r[i]);                // T.r transposed
+    k.a = frame_point_times(m, kin, c.frame, pc.frame_offset, pc.offset);
+    k.d = {V(0), V(0), V(0)};
+    const Vec3<V> p = constant_apply(Ti, k.a);
+    k.phi = {V(0), V(0), V(0)};
+    k.theta = V(0);
+    k.f = {p.x, p.y, p.z, V(0), V(0), V(0)};
+    return;
+  }
+  // The whole pose: the plain products (with ConstantPose's loops the held-orientation residual
+  // took more instructions, lpo +3.7% per project() call).
   const Transform<V> H = frame_pose_times(m, kin, c.frame, c.offset);
   const Transform<V> T = lift<V>(c.target);
   Transform<V> rel = H;  // pose of H in the base frame
@@ -421,9 +566,15 @@ template <class V>
 void residual_values(const ConstraintSet& set, const Constraint& c, EvalScratch<V>& s, EvalCache<V>& k, V* f,
                      bool skip_free_rotation = false) {
   switch (c.type) {
-    case ConstraintType::Pose:
-      pose_residual(*set.model(), c, *s.kin, k, skip_free_rotation);
+    case ConstraintType::Pose: {
+      const Constraint* first = set.constraints().data();
+      const std::less<const Constraint*> before;
+      if (!before(&c, first) && before(&c, first + s.pose.size()))
+        pose_residual(*set.model(), c, *s.kin, s.pose[static_cast<std::size_t>(&c - first)], k, skip_free_rotation);
+      else  // not a constraint of the set
+        pose_residual(*set.model(), c, *s.kin, PoseConstants<simd::Scalar<V>>(*set.model(), c), k, skip_free_rotation);
       break;
+    }
     case ConstraintType::ComPolygon:
       com_residual(*set.model(), c, s, k);
       break;

@@ -478,7 +478,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
         if (model && s.all_bodies[ci])
           forward_kinematics(*model, q, *s.eval.kin);
         else if (model)
-          forward_kinematics_bodies(*model, q, *s.eval.kin, c.bodies);
+          forward_kinematics_chain(*model, q, *s.eval.kin, c.bodies);
         evaluate_residual(set, ci, q, s.eval, s.e.data());  // the residual first: no Jacobian if it holds
         const V r2 = detail::squared_sum(s.e.data(), c.rows);
         worst = simd::max(worst, r2);
@@ -509,7 +509,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       if (model && s.union_all_bodies)
         forward_kinematics(*model, q, *s.eval.kin);
       else if (model)
-        forward_kinematics_bodies(*model, q, *s.eval.kin, s.union_bodies);
+        forward_kinematics_chain(*model, q, *s.eval.kin, s.union_bodies);
       // Residuals first; the Jacobians only if a lane still needs a step.
       int row = 0;
       M ok = simd::mask_true<V>();

@@ -40,6 +40,10 @@ struct KinematicsData {
     std::int8_t src[3]{};       // column j of the origin rotation is +-unit vector src[j], or -1 (general)
     std::uint8_t negative = 0;  // bit j: that column is the negative unit vector
     std::uint8_t p_mask = 0;    // bit k: origin translation coordinate k is non-zero
+    // Found once from the above: bit j of `flip`: a picked column j is negated when it is picked (a
+    // revolute joint folds the signs of columns 0 and 1 into its cos and sin instead); bit j of
+    // `fold`: the joint's cos and sin for column j carry that sign.
+    std::uint8_t flip = 0, fold = 0;
     S multiplier = 1, offset = 0;
     int segment_begin = 0, segment_end = 0;  // its sphere segments
     bool chained = false;                    // its parent is the previous moving body (pose still in registers)
@@ -94,6 +98,14 @@ struct KinematicsData {
         if (p.type == JointType::Root && p.parent < 0 && p.origin.r == id.r && p.origin.p == id.p) st.parent = -1;
       }
       st.constant = body.type == JointType::Root && (st.parent < 0 || steps[st.parent].constant);
+      for (int j = 0; j < 3; ++j) {
+        if (st.src[j] < 0 || !(st.negative >> j & 1u)) continue;
+        if (body.type == JointType::Revolute && j < 2) {
+          if (st.parent >= 0) st.fold |= static_cast<std::uint8_t>(1u << j);
+        } else {
+          st.flip |= static_cast<std::uint8_t>(1u << j);
+        }
+      }
       // Its spheres grouped by zero pattern (the program order); results go to the model's index.
       st.segment_begin = static_cast<int>(segments.size());
       for (int mask = 0; mask < 8; ++mask) {
@@ -195,11 +207,11 @@ VCMP_INLINE void place_spheres(KinematicsData<V>& d, int b, const V (&r)[9], con
 
 /// Column J of (parent rotation a) * (origin rotation o).
 template <int J, class V, class Step>
-VCMP_INLINE void origin_column(const Step& st, const V* a, const simd::Scalar<V>* o, bool rotate, V (&r)[9]) {
+VCMP_INLINE void origin_column(const Step& st, const V* a, const simd::Scalar<V>* o, V (&r)[9]) {
   const int k = st.src[J];
   if (k >= 0) {  // +-column k of a; revolute joints fold the sign of columns 0 and 1 into (c, s)
     const V x = a[k], y = a[3 + k], z = a[6 + k];
-    if ((st.negative >> J & 1u) && !(rotate && J < 2))
+    if (st.flip >> J & 1u)
       r[J] = -x, r[3 + J] = -y, r[6 + J] = -z;
     else
       r[J] = x, r[3 + J] = y, r[6 + J] = z;
@@ -212,7 +224,7 @@ VCMP_INLINE void origin_column(const Step& st, const V* a, const simd::Scalar<V>
 /// Column J of (parent rotation a, in registers) * (origin rotation o): as origin_column, with the
 /// column pick as a switch so that a stays in registers.
 template <int J, class V, class Step>
-VCMP_INLINE void origin_column_registers(const Step& st, const V (&a)[9], const simd::Scalar<V>* o, bool rotate, V (&r)[9]) {
+VCMP_INLINE void origin_column_registers(const Step& st, const V (&a)[9], const simd::Scalar<V>* o, V (&r)[9]) {
   V x, y, z;
   switch (st.src[J]) {
     case 0:
@@ -229,7 +241,7 @@ VCMP_INLINE void origin_column_registers(const Step& st, const V (&a)[9], const 
         r[3 * i + J] = simd::fma(a[3 * i], V(o[J]), simd::fma(a[3 * i + 1], V(o[3 + J]), a[3 * i + 2] * V(o[6 + J])));
       return;
   }
-  if ((st.negative >> J & 1u) && !(rotate && J < 2))
+  if (st.flip >> J & 1u)
     r[J] = -x, r[3 + J] = -y, r[6 + J] = -z;
   else
     r[J] = x, r[3 + J] = y, r[6 + J] = z;
@@ -245,10 +257,8 @@ VCMP_INLINE void joint_motion(const V* q, const Step& st, V (&r)[9], V (&p)[3]) 
     const auto [s, c] = simd::sincos(value);
     // Columns 0 and 1 turn by the joint angle; signs of permuted parent columns fold into c, s.
     V c0 = c, s0 = s, c1 = c, s1 = s;
-    if (st.parent >= 0) {
-      if ((st.negative & 1u) && st.src[0] >= 0) c0 = -c, s0 = -s;
-      if ((st.negative & 2u) && st.src[1] >= 0) c1 = -c, s1 = -s;
-    }
+    if (st.fold & 1u) c0 = -c, s0 = -s;
+    if (st.fold & 2u) c1 = -c, s1 = -s;
     for (int i = 0; i < 3; ++i) {
       const V x = r[3 * i], y = r[3 * i + 1];
       r[3 * i] = simd::fma(x, c0, y * s1);
@@ -274,10 +284,9 @@ VCMP_INLINE void body_pose(const V* q, KinematicsData<V>& d, int b, V (&r)[9], V
     for (int k = 0; k < 3; ++k)
       if (st.p_mask >> k & 1u)
         for (int i = 0; i < 3; ++i) p[i] = simd::fma(a[3 * i + k], V(o[9 + k]), p[i]);
-    const bool rotate = st.type == JointType::Revolute;
-    origin_column<0>(st, a, o, rotate, r);
-    origin_column<1>(st, a, o, rotate, r);
-    origin_column<2>(st, a, o, rotate, r);
+    origin_column<0>(st, a, o, r);
+    origin_column<1>(st, a, o, r);
+    origin_column<2>(st, a, o, r);
   }
   joint_motion(q, st, r, p);
 }
@@ -291,10 +300,9 @@ VCMP_INLINE void chained_body_pose(const V* q, const KinematicsData<V>& d, int b
   for (int k = 0; k < 3; ++k)
     if (st.p_mask >> k & 1u)
       for (int i = 0; i < 3; ++i) p[i] = simd::fma(a[3 * i + k], V(o[9 + k]), p[i]);
-  const bool rotate = st.type == JointType::Revolute;
-  origin_column_registers<0>(st, a, o, rotate, r);
-  origin_column_registers<1>(st, a, o, rotate, r);
-  origin_column_registers<2>(st, a, o, rotate, r);
+  origin_column_registers<0>(st, a, o, r);
+  origin_column_registers<1>(st, a, o, r);
+  origin_column_registers<2>(st, a, o, r);
   joint_motion(q, st, r, p);
 }
 
@@ -371,6 +379,29 @@ void forward_kinematics_sphere_centres(const Model& m, const V* q, KinematicsDat
 template <class V>
 void forward_kinematics_bodies(const Model& m, const V* q, KinematicsData<V>& d, std::span<const int> bodies) {
   for (const int b : bodies) update_body_pose(m, q, d, b);
+}
+
+/// World poses of the listed bodies only (topological order, every needed non-constant ancestor
+/// listed), as forward_kinematics_bodies, in one pass like forward_kinematics: a pose stays in
+/// registers for a child listed right after it. The same numbers as forward_kinematics.
+template <class V>
+void forward_kinematics_chain(const Model& m, const V* q, KinematicsData<V>& d, std::span<const int> bodies) {
+  (void)m;
+  V r[9] = {V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0), V(0)}, p[3] = {V(0), V(0), V(0)};
+  int previous = -1;
+  for (const int b : bodies) {
+    const auto& st = d.steps[b];
+    if (st.constant) continue;
+    V nr[9], np[3];
+    if (previous >= 0 && st.parent == previous)
+      detail::chained_body_pose(q, d, b, r, p, nr, np);
+    else
+      detail::body_pose(q, d, b, nr, np);
+    for (int i = 0; i < 9; ++i) r[i] = nr[i];
+    for (int i = 0; i < 3; ++i) p[i] = np[i];
+    detail::store_pose(d, b, r, p);
+    previous = b;
+  }
 }
 
 /// World centres of all collision spheres (after forward_kinematics).

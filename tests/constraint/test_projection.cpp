@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 #include <random>
 
+#include "lane_widths.hpp"
 #include "lanes.hpp"
 #include "problems.hpp"
 
@@ -570,13 +571,7 @@ void reduced_rows_equal_full() {
 }
 TEST(Projection, ReducedRowsEqualFullRows) {
   reduced_rows_equal_full<double>();
-  reduced_rows_equal_full<simd::Lanes<1>>();
-#if defined(__AVX2__)
-  reduced_rows_equal_full<simd::Lanes<8>>();
-#endif
-#if defined(__AVX512F__)
-  reduced_rows_equal_full<simd::Lanes<16>>();
-#endif
+  testing::for_each_lane_width([](auto lanes) { reduced_rows_equal_full<typename decltype(lanes)::type>(); });
 }
 
 // evaluate_jacobian_rows gives exactly the rows of evaluate_jacobian (on the constraint's columns),
@@ -695,13 +690,7 @@ void constant_pose_residuals_equal_full() {
 }
 TEST(Projection, ConstantPoseResidualsEqualFull) {
   constant_pose_residuals_equal_full<double>();
-  constant_pose_residuals_equal_full<simd::Lanes<1>>();
-#if defined(__AVX2__)
-  constant_pose_residuals_equal_full<simd::Lanes<8>>();
-#endif
-#if defined(__AVX512F__)
-  constant_pose_residuals_equal_full<simd::Lanes<16>>();
-#endif
+  testing::for_each_lane_width([](auto lanes) { constant_pose_residuals_equal_full<typename decltype(lanes)::type>(); });
 }
 
 TEST(Projection, SplitEvaluationEqualsEvaluate) {
@@ -789,10 +778,7 @@ void stacked_step_equals_one_sum_at_a_time() {
 
 TEST(Projection, StackedStepEqualsOneSumAtATime) {
   stacked_step_equals_one_sum_at_a_time<double>();
-  stacked_step_equals_one_sum_at_a_time<simd::Lanes<1>>();
-#if defined(__AVX512F__)
-  stacked_step_equals_one_sum_at_a_time<simd::Lanes<16>>();
-#endif
+  testing::for_each_lane_width([](auto lanes) { stacked_step_equals_one_sum_at_a_time<typename decltype(lanes)::type>(); });
 }
 
 // The CoM constraint's rows (body centres kept from the residual, x and y rows only, written as
@@ -841,10 +827,7 @@ void com_rows_equal_com_jacobian() {
 
 TEST(Projection, ComRowsEqualComJacobian) {
   com_rows_equal_com_jacobian<double>();
-  com_rows_equal_com_jacobian<simd::Lanes<1>>();
-#if defined(__AVX512F__)
-  com_rows_equal_com_jacobian<simd::Lanes<16>>();
-#endif
+  testing::for_each_lane_width([](auto lanes) { com_rows_equal_com_jacobian<typename decltype(lanes)::type>(); });
 }
 
 }  // namespace

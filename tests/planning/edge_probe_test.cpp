@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "lane_widths.hpp"
 #include "vcmp/io/problem.hpp"
 #include "vcmp/planning/nearest.hpp"
 #include "vcmp/planning/rng.hpp"
@@ -74,13 +75,7 @@ Problem maze_problem(int index, const std::vector<std::string>& sets) {
 }  // namespace
 
 TEST(Nearest, MatchesBruteForce) {
-  nearest_matches_brute_force<float>();
-#if defined(__AVX2__)
-  nearest_matches_brute_force<simd::Lanes<8>>();
-#endif
-#if defined(__AVX512F__)
-  nearest_matches_brute_force<simd::Lanes<16>>();
-#endif
+  vcmp::testing::for_each_lane_width([](auto lanes) { nearest_matches_brute_force<typename decltype(lanes)::type>(); });
 }
 
 // In the maze most candidate edges run into a wall. With the probes, every path still passes the

@@ -1,0 +1,34 @@
+// Robots and random configuration batches shared by the kinematics micro-benchmarks.
+#pragma once
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "vcmp/io/robot_loader.hpp"
+#include "vcmp/simd.hpp"
+
+namespace vcmp::bench {
+
+/// The built-in Panda, or Digit (floating base) from ../shared.
+inline const Model& robot(const std::string& name) {
+  static const Model panda = load_robot("panda");
+  static const Model digit = load_urdf(std::string(VCMP_SHARED_DIR) + "/robots/digit/digit_model_floating_spherized.urdf");
+  return name == "panda" ? panda : digit;
+}
+
+/// 64 batches of random configurations, cycled through so inputs vary.
+template <class V>
+std::vector<std::vector<V>> batches(const Model& m) {
+  std::mt19937 rng(3);
+  std::vector<std::vector<V>> out(64, std::vector<V>(m.dof_count()));
+  for (auto& b : out)
+    for (int j = 0; j < m.dof_count(); ++j) {
+      simd::Scalar<V> buf[simd::width<V>];
+      for (auto& x : buf) x = std::uniform_real_distribution<float>(m.dofs[j].lower, m.dofs[j].upper)(rng);
+      b[j] = simd::load<V>(buf);
+    }
+  return out;
+}
+
+}  // namespace vcmp::bench

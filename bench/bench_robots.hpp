@@ -1,4 +1,4 @@
-// Robots and random configuration batches shared by the kinematics micro-benchmarks.
+// Robots, random configuration batches and the lane widths shared by the kinematics micro-benchmarks.
 #pragma once
 
 #include <random>
@@ -32,3 +32,16 @@ std::vector<std::vector<V>> batches(const Model& m) {
 }
 
 }  // namespace vcmp::bench
+
+// BENCH(W, V) for every lane width the build allows: 16 (AVX-512), 8 (AVX2) and 1.
+#if defined(__AVX512F__)
+#define VCMP_BENCH_WIDTH_16(BENCH) BENCH(16, vcmp::simd::Lanes<16>)
+#else
+#define VCMP_BENCH_WIDTH_16(BENCH)
+#endif
+#if defined(__AVX2__)
+#define VCMP_BENCH_WIDTH_8(BENCH) BENCH(8, vcmp::simd::Lanes<8>)
+#else
+#define VCMP_BENCH_WIDTH_8(BENCH)
+#endif
+#define VCMP_FOR_EACH_BENCH_WIDTH(BENCH) VCMP_BENCH_WIDTH_16(BENCH) VCMP_BENCH_WIDTH_8(BENCH) BENCH(1, float)

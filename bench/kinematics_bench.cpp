@@ -75,12 +75,6 @@ void frame_jac(benchmark::State& state, const std::string& name, const std::stri
   BENCHMARK_CAPTURE(frame_jacobian_##W, panda_grasptarget, "panda", "panda_grasptarget");                     \
   BENCHMARK_CAPTURE(frame_jacobian_##W, digit_left_toe_roll, "digit", "left_toe_roll");
 
-#if defined(__AVX512F__)
-VCMP_KINEMATICS_BENCH(16, simd::Lanes<16>)
-#endif
-#if defined(__AVX2__)
-VCMP_KINEMATICS_BENCH(8, simd::Lanes<8>)
-#endif
-VCMP_KINEMATICS_BENCH(1, float)
+VCMP_FOR_EACH_BENCH_WIDTH(VCMP_KINEMATICS_BENCH)
 
 }  // namespace

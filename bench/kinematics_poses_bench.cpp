@@ -49,12 +49,6 @@ void fk_poses(benchmark::State& state, const std::string& name, const std::strin
   BENCHMARK_CAPTURE(fk_chain_##W, digit_left_toe_roll, "digit", "left_toe_roll");                                \
   BENCHMARK_CAPTURE(fk_bodies_##W, panda_grasptarget, "panda", "panda_grasptarget");
 
-#if defined(__AVX512F__)
-VCMP_POSES_BENCH(16, simd::Lanes<16>)
-#endif
-#if defined(__AVX2__)
-VCMP_POSES_BENCH(8, simd::Lanes<8>)
-#endif
-VCMP_POSES_BENCH(1, float)
+VCMP_FOR_EACH_BENCH_WIDTH(VCMP_POSES_BENCH)
 
 }  // namespace

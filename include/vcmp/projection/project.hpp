@@ -60,10 +60,9 @@ class ProjectionScratch {
   std::vector<char> all_bodies;
   bool union_all_bodies = false;
   std::vector<simd::Scalar<V>> lower, upper;  // joint limits in the lane scalar, rounded inward
-  // Sparsity of the Jacobian: the columns each constraint can depend on (dofs on its frames' chains,
-  // minus a shared prefix for relative poses and distances, which cancels), and for each pair (a, b)
-  // of constraints the columns both use (pair_cols[a * size + b]); InnerLM steps sum over these only.
-  std::vector<std::vector<int>> cols, pair_cols;
+  // Sparsity of the Jacobian: for each pair (a, b) of constraints the columns both can depend on
+  // (Constraint::cols intersected, pair_cols[a * size + b]); InnerLM steps sum over these only.
+  std::vector<std::vector<int>> pair_cols;
   // pair_cols as runs of consecutive columns: begin, end, begin, end, ... (the J J^T sums).
   std::vector<std::vector<int>> pair_runs;
   // Stacked InnerLM step on several constraints: the Cholesky factor of J J^T is computed on its

@@ -197,11 +197,12 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   union_all_bodies = covers(union_bodies);
   lane_residual.assign(simd::width<V>, 0.0);
   const std::size_t m = set.size();
-  for (const auto& c : set.constraints()) cols.push_back(c.cols);
   pair_cols.resize(m * m);
   for (std::size_t a = 0; a < m; ++a)
-    for (std::size_t b = 0; b < m; ++b)
-      std::set_intersection(cols[a].begin(), cols[a].end(), cols[b].begin(), cols[b].end(), std::back_inserter(pair_cols[a * m + b]));
+    for (std::size_t b = 0; b < m; ++b) {
+      const std::vector<int>&ca = set[a].cols, &cb = set[b].cols;
+      std::set_intersection(ca.begin(), ca.end(), cb.begin(), cb.end(), std::back_inserter(pair_cols[a * m + b]));
+    }
   pair_runs.resize(m * m);
   for (std::size_t i = 0; i < m * m; ++i)
     for (std::size_t t = 0; t < pair_cols[i].size(); ++t) {
@@ -342,7 +343,7 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
         for (int c = 0; c < n; ++c) dq[c] = V(0);
         for (std::size_t pa = 0; pa < m; ++pa) {
           const int a = s.order[pa], ra = s.order_start[pa];
-          add_transposed(J + row[ra] * n, set[a].rows, n, b + ra, s.cols[a], dq);
+          add_transposed(J + row[ra] * n, set[a].rows, n, b + ra, set[a].cols, dq);
         }
         break;
       }
@@ -363,7 +364,7 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
       solve_spd(A, b, k);
       for (int c = 0; c < n; ++c) dq[c] = V(0);
       ra = 0;
-      for (std::size_t a = first; a < last; ra += set[a].rows, ++a) add_transposed(J + ra * n, set[a].rows, n, b + ra, s.cols[a], dq);
+      for (std::size_t a = first; a < last; ra += set[a].rows, ++a) add_transposed(J + ra * n, set[a].rows, n, b + ra, set[a].cols, dq);
       break;
     }
     case ProjectionMethod::OuterLM: {
@@ -396,7 +397,7 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
 }
 
 /// The InnerLM step of constraint ci from nr of its rows: J (nr rows, stride n, columns
-/// s.cols[ci]) and their residuals e (nr values). The arithmetic of projection_step on the full
+/// set[ci].cols) and their residuals e (nr values). The arithmetic of projection_step on the full
 /// rows with the other rows left out: when those rows are zero in a lane (J and e), every sum there
 /// gains only exact zeros, so the lane's step is the full one.
 template <class V>
@@ -414,7 +415,7 @@ void reduced_step(const ConstraintSet& set, const ProjectionSettings& st, std::s
   }
   solve_spd(A, b, nr);
   for (int c = 0; c < n; ++c) dq[c] = V(0);
-  add_transposed(J, nr, n, b, s.cols[ci], dq);
+  add_transposed(J, nr, n, b, set[ci].cols, dq);
 }
 
 /// q -= rate * dq on lanes in `move` (norm capped, limits clamped).

@@ -342,7 +342,9 @@ int run(const BenchOptions& o) {
     const long end = o.limit > 0 ? std::min(ntasks, o.first + o.limit) : ntasks;
     task_problems.resize(spec.tasks.size());
     for (long t = o.first; t < end; ++t) {
-      task_problems[t] = std::make_shared<const Problem>(load_problem(spec.tasks[t].file, o.set));
+      std::vector<std::string> sets = spec.tasks[t].settings;  // the suite's, then the command line's
+      sets.insert(sets.end(), o.set.begin(), o.set.end());
+      task_problems[t] = std::make_shared<const Problem>(load_problem(spec.tasks[t].file, sets));
       for (long k = 0; k < seeds; ++k)
         items.push_back(
             {static_cast<std::size_t>(k), static_cast<std::size_t>(k), static_cast<int>(t), o.seed + static_cast<std::uint64_t>(k)});
@@ -466,6 +468,7 @@ int run(const BenchOptions& o) {
       meta["baseline_limit"] = std::string("OMPL planners ran on the first ") + std::to_string(o.baseline_limit) +
                                (spec.tasks.empty() ? " problems" : " seeds of each task") + " only";
   }
+  if (!spec.tasks.empty() && !spec.tasks.front().settings.empty()) meta["suite_settings"] = spec.tasks.front().settings;
   if (!o.set.empty()) meta["settings"] = o.set;
   meta.update(extra_meta);
   std::ofstream(dir / "meta.json") << meta.dump(2) << "\n";

@@ -169,7 +169,9 @@ int whole_body_demo(const std::string& suite, long long seed) {
   bool all = true;
   double total_ms = 0;
   for (const auto& t : tasks) {
-    const Problem p = load_problem(t.file, {"seed=" + std::to_string(seed)});
+    std::vector<std::string> sets = t.settings;
+    sets.push_back("seed=" + std::to_string(seed));
+    const Problem p = load_problem(t.file, sets);
     planning::Planner<simd::Default> planner(p.space(), p.settings);
     const PlanResult r = planner.plan(p.start, p.goal);
     total_ms += r.planning_time_ns * 1e-6;

@@ -165,6 +165,7 @@ std::vector<Settable> settables(Problem& p) {
           {"tangent_perturbation", Settable::Bool, &s.tangent_perturbation},
           {"direct_edge", Settable::Bool, &s.direct_edge},
           {"edge_probes", Settable::Bool, &s.edge_probes},
+          {"projected_samples", Settable::Bool, &s.projected_samples},
           {"projection.tolerance", Settable::Real, &o.tolerance},
           {"projection.check_tolerance", Settable::Real, &o.check_tolerance},
           {"projection.max_iterations", Settable::Int, &o.max_iterations},

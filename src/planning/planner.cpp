@@ -44,6 +44,8 @@ void PlannerSettings::check() const {
   if (partial_min_points < 1) bad_setting("partial_min_points", "must be at least 1");
   if (edge_attempts < 1) bad_setting("edge_attempts", "must be at least 1");
   if (candidate_iterations < 0) bad_setting("candidate_iterations", "must be >= 0");
+  if (projected_samples && dynamic_domain)
+    bad_setting("projected_samples", "cannot be combined with 'dynamic_domain' (a projected sample is not redrawn)");
 }
 
 const char* to_string(Status s) {
@@ -375,6 +377,37 @@ std::uint32_t Planner<V>::probe_edges(const float* a, const float* cands, std::u
 }
 
 template <class V>
+void Planner<V>::draw_sample_batch() {
+  const int n = dof_;
+  samples_.resize(static_cast<std::size_t>(W) * n);
+  for (int l = 0; l < W; ++l)
+    for (int j = 0; j < n; ++j)
+      samples_[static_cast<std::size_t>(l) * n + j] =
+          std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo_[j], hi_[j]);
+  ++st_.sample_batches;
+  // First-lane mode and one more iteration (as the stage-1 candidates): most uniform samples lie
+  // far from the manifold, and waiting for all lanes would cost the slowest lane's iterations.
+  const std::uint32_t conv = project_points(samples_.data(), W, true, 1);
+  st_.samples_converged += std::popcount(conv);
+  // Only the converged samples are collision-checked, gathered into one batch. The check is needed:
+  // extend() joins an on-manifold target within range by an edge that ends at it unchecked.
+  samples_ok_ = 0;
+  if (conv) {
+    sample_rows_.resize(static_cast<std::size_t>(W) * n);
+    int k = 0;
+    for (std::uint32_t m = conv; m; m &= m - 1, ++k)
+      std::copy_n(samples_.data() + static_cast<std::size_t>(std::countr_zero(m)) * n, n,
+                  sample_rows_.data() + static_cast<std::size_t>(k) * n);
+    const std::uint32_t bits = check_valid(sample_rows_.data(), k);
+    k = 0;
+    for (std::uint32_t m = conv; m; m &= m - 1, ++k)
+      if ((bits >> k) & 1u) samples_ok_ |= 1u << std::countr_zero(m);
+  }
+  st_.samples_valid += std::popcount(samples_ok_);
+  samples_used_ = 0;
+}
+
+template <class V>
 typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, bool on_manifold, int& added) {
   const int n = dof_;
   ++st_.extends;
@@ -565,6 +598,8 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   trees_[1].clear(n);
   trees_[0].add(fs.data(), -1, {}, inf);
   trees_[1].add(fg.data(), -1, {}, inf);
+  samples_used_ = W;
+  const bool projected = s_.projected_samples && space_->constrained();
   // Connect: extend t toward target (a node of the other tree) while every step gets closer to it
   // (a projected step may land anywhere within twice the range, so progress is not guaranteed).
   auto connect = [&](Tree& t, const float* goal_node, int& got) {
@@ -600,15 +635,25 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     }
     Tree& ta = trees_[a];
     Tree& tb = trees_[1 - a];
-    for (int tries = 0; tries < 100; ++tries) {
-      for (int j = 0; j < n; ++j) x[j] = std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo_[j], hi_[j]);
-      if (!s_.dynamic_domain) break;
-      float d2 = 0;
-      const int near = ta.nearest(x.data(), &d2);
-      if (std::sqrt(d2) <= ta.radius[near]) break;
+    bool on_manifold = false;
+    if (projected) {
+      // The next sample of the projected batch: an on-manifold target if it converged and is
+      // valid, else (as the projection left it) a plain target.
+      if (samples_used_ >= W) draw_sample_batch();
+      const int l = samples_used_++;
+      std::copy_n(samples_.data() + static_cast<std::size_t>(l) * n, n, x.data());
+      on_manifold = (samples_ok_ >> l) & 1u;
+    } else {
+      for (int tries = 0; tries < 100; ++tries) {
+        for (int j = 0; j < n; ++j) x[j] = std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo_[j], hi_[j]);
+        if (!s_.dynamic_domain) break;
+        float d2 = 0;
+        const int near = ta.nearest(x.data(), &d2);
+        if (std::sqrt(d2) <= ta.radius[near]) break;
+      }
     }
     int added = -1;
-    if (extend(ta, x.data(), false, added) != Extend::Trapped) {
+    if (extend(ta, x.data(), on_manifold, added) != Extend::Trapped) {
       std::copy_n(ta.node(added), n, target.data());
       if (int got = -1; connect(tb, target.data(), got)) {
         solved = true;

@@ -15,8 +15,13 @@ std::vector<SuiteTask> suite_tasks(const std::string& suite) {
   else
     throw Error("unknown whole-body suite '" + suite + "' (expected bimanual or humanoid)");
   const std::string dir = example_directory() + "/whole_body/";
+  // Digit's uniform samples lie far from its manifold (feet fixed, CoM over the support polygon, closed
+  // loops): projected samples (a batch projected at once, the valid ones extended to directly) made
+  // the suite 1.5-3x faster per task (docs/whole_body.md). The bimanual suite keeps plain samples.
+  std::vector<std::string> settings;
+  if (suite == "humanoid") settings = {"projected_samples=true"};
   std::vector<SuiteTask> out;
-  for (const auto& n : names) out.push_back({n, dir + n + ".json"});
+  for (const auto& n : names) out.push_back({n, dir + n + ".json", settings});
   return out;
 }
 

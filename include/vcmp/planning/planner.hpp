@@ -9,6 +9,8 @@
 // neighbour spacing, and bisect gaps (interpolate, project, check, in batches) until every gap is
 // within the resolution. The edge's dense points are stored, so a path is dense on the manifold.
 // One-stage variant: the points along the edge to the unprojected steer point are projected.
+// Projected samples (optional): the uniform samples are drawn a batch of lanes at a time and
+// projected together; the converged ones that are valid are extended to as on-manifold targets.
 #pragma once
 
 #include <chrono>
@@ -45,6 +47,8 @@ struct PlannerSettings {
   bool tangent_perturbation = false;  // ... and perturb the candidates within it
   bool direct_edge = true;            // try the edge start -> goal before the first sample
   bool edge_probes = true;            // two-stage: after a failed edge, probe the other candidates' edges in one batch
+  bool projected_samples = false;     // constrained: samples drawn a batch of lanes at a time and projected together; the
+                                      // converged, valid ones are on-manifold targets (an edge straight to them within range)
   bool simplify = true;               // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
@@ -63,6 +67,7 @@ struct PlannerStats {
   long edge_probe_batches = 0, edge_probe_rejects = 0;                    // edge_probes: batches, candidates dropped
   long endpoint_double_checks = 0;                                        // endpoints the float shortcut could not certify
   long stage1_iterations = 0;                                             // projection iterations of the two-stage candidates
+  long sample_batches = 0, samples_converged = 0, samples_valid = 0;      // projected_samples: batches, converged, also valid
   long projections = 0, projection_iterations = 0, validity_batches = 0;  // batched project calls, their iterations, valid calls
 };
 
@@ -141,6 +146,9 @@ class Planner {
   /// probe: W / k points of each of the k edges, placed along the chord, projected and checked in
   /// one batch; a candidate passes when all its points converge and are valid. One candidate: no probe.
   std::uint32_t probe_edges(const float* a, const float* cands, std::uint32_t lanes, int limit);
+  /// projected_samples: draws the next batch of W uniform samples into samples_, projects them at
+  /// once, and sets samples_ok_ to the lanes that converged and are valid.
+  void draw_sample_batch();
   void load_batch(const float* pts, int n);
   void store_batch(float* pts, int n) const;
   float dist(const float* a, const float* b) const;
@@ -158,6 +166,9 @@ class Planner {
   std::vector<float> probe_;
   std::vector<float> glen_;
   bool truncated_ = false;
+  std::vector<float> samples_, sample_rows_;  // projected_samples: the batch (lane-major), converged rows gathered
+  std::uint32_t samples_ok_ = 0;              // ... lanes that converged and are valid
+  int samples_used_ = W;                      // ... lanes of the batch handed out
   PlannerStats st_;
 };
 

@@ -102,7 +102,7 @@ const Register check{
          json r;
          try {
            r = json::parse(in);
-         } catch (const json::parse_error& e) {
+         } catch (const json::exception& e) {
            throw Error(*result + ": malformed JSON: " + e.what());
          }
          if (!r.is_object() || !r.contains("solved") || !r["solved"].is_boolean())

@@ -2,10 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace vcmp {
 namespace {
+
+// Geometry is stored in float: larger magnitudes would become infinities.
+constexpr double kFloatMax = std::numeric_limits<float>::max();
 
 std::string num(double v) {
   std::ostringstream s;
@@ -19,11 +23,14 @@ std::string label(ShapeKind kind, const std::string& name) { return std::string(
 void check_finite(const std::string& who, const char* field, const Vec3d& v) {
   const double c[3] = {v.x, v.y, v.z};
   for (int i = 0; i < 3; ++i)
-    if (!std::isfinite(c[i])) throw Error(who + ": " + field + "[" + std::to_string(i) + "] is not a finite number");
+    if (!std::isfinite(c[i]) || std::abs(c[i]) > kFloatMax)
+      throw Error(who + ": " + field + "[" + std::to_string(i) + "] is not a finite number within the float range (+-" + num(kFloatMax) +
+                  ")");
 }
 
 void check_positive(const std::string& who, const char* field, double v) {
-  if (!std::isfinite(v)) throw Error(who + ": " + field + " is not a finite number");
+  if (!std::isfinite(v) || v > kFloatMax)
+    throw Error(who + ": " + field + " is not a finite number within the float range (+-" + num(kFloatMax) + ")");
   if (!(v > 0)) throw Error(who + ": " + field + " = " + num(v) + " must be positive");
 }
 

@@ -203,7 +203,7 @@ json read_json_file(const std::string& path) {
   if (!in) throw Error(path + ": cannot open file");
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(path + ": invalid JSON (" + std::string(e.what()) + ")");
   }
 }

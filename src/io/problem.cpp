@@ -109,7 +109,7 @@ json read_json(const std::string& path, const std::string& what) {
   if (!in) throw Error("cannot open " + what + " '" + path + "'");
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(path + ": malformed JSON: " + e.what());
   }
 }
@@ -471,7 +471,7 @@ void apply_setting(Problem& p, const std::string& kv) {
     json v;
     try {
       v = json::parse(value);
-    } catch (const json::parse_error&) {
+    } catch (const json::exception&) {
       throw Error("--set " + key + ": cannot read value '" + value + "'");
     }
     set_value(s, v, "--set " + key);
@@ -509,7 +509,7 @@ Problem load_problem_string(const std::string& text, const std::string& source, 
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(source + ": malformed JSON: " + e.what());
   }
   return parse(doc, source, base_dir, overrides);

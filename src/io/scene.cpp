@@ -174,7 +174,7 @@ json read_json(const std::string& path) {
   if (!in) throw Error("cannot read scene file '" + path + "'");
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(path + ": malformed JSON: " + e.what());
   }
 }

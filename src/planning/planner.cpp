@@ -589,7 +589,8 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   const float inf = std::numeric_limits<float>::infinity();
   int a = 0, na = -1, nb = -1;
   bool solved = false;
-  const auto limit_ns = static_cast<std::int64_t>(s_.time_limit * 1e9);
+  // Saturated: a limit of centuries (any value past int64 nanoseconds) means no limit.
+  const auto limit_ns = s_.time_limit < 9e9 ? static_cast<std::int64_t>(s_.time_limit * 1e9) : std::numeric_limits<std::int64_t>::max();
   r.status = Status::IterationLimit;
   // An endpoint at a joint limit can round past it in float: the tree roots are clamped (the path
   // still begins and ends at the exact double endpoints).

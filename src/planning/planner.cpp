@@ -716,7 +716,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   r.cost = path_cost(r.path);
   const auto t1 = clock::now();
   r.simplified = s_.simplify ? to_double(simplify(path)) : r.path;
-  r.simplified_cost = path_cost(r.simplified);
+  r.simplified_cost = s_.simplify ? path_cost(r.simplified) : r.cost;
   r.simplify_time_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(clock::now() - t1).count();
   r.status = Status::Solved;
   return r;

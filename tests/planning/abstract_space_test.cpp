@@ -110,6 +110,14 @@ TYPED_TEST(Abstract, WallInTheSquare) {
     EXPECT_NEAR(r.simplified_cost, path_cost(r.simplified), 1e-12);
     EXPECT_GE(r.simplified_cost, 2 * std::hypot(0.4, 0.7) - 0.1);  // no shorter than around the wall's end
   }
+  // Without simplification the "simplified" path is the path, and its cost is the path's.
+  s.simplify = false;
+  Planner<V> p(wall_space<V>(), s);
+  const PlanResult r = p.plan({0.1, 0.1}, {0.9, 0.1});
+  ASSERT_TRUE(r.solved()) << r.reason;
+  EXPECT_EQ(r.simplified, r.path);
+  EXPECT_EQ(r.simplified_cost, path_cost(r.path));
+  EXPECT_EQ(r.cost, path_cost(r.path));
 }
 
 TYPED_TEST(Abstract, BallsInTheCube) {

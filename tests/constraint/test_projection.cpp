@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <limits>
 #include <random>
 
 #include "lane_widths.hpp"
@@ -209,6 +210,59 @@ TEST(Projection, JointLimitsClampAndAbstractSphere) {
     }
   }
   EXPECT_GE(converged, 60);
+}
+
+// Every joint bounded: the step's clamp loop without its per-coordinate tests gives the values of
+// the general loop. The same sphere in R^3, once alone (all limits finite) and once with a fourth,
+// unbounded coordinate no constraint reads (the general loop; its dq is zero): the three shared
+// coordinates and the iteration counts are equal bit for bit, the fourth does not move.
+template <class V>
+void bounded_step_equals_general_step() {
+  const auto sphere = [](const auto* q, auto* f, auto* J) {
+    f[0] = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - 1;
+    for (int i = 0; i < 3; ++i) J[i] = q[i] + q[i];
+  };
+  ConstraintSet bounded(3), mixed(4);
+  bounded.set_limits({-0.9, -0.9, -0.9}, {0.9, 0.9, 0.9});
+  const double inf = std::numeric_limits<double>::infinity();
+  mixed.set_limits({-0.9, -0.9, -0.9, -inf}, {0.9, 0.9, 0.9, inf});
+  bounded.add_user("unit_sphere", 1, sphere);
+  mixed.add_user("unit_sphere", 1, sphere);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.9, 0.9);
+  std::vector<std::vector<double>> seeds3, seeds4;
+  for (int i = 0; i < 4 * simd::width<V>; ++i) {
+    seeds3.push_back({u(rng), u(rng), u(rng)});
+    seeds4.push_back({seeds3.back()[0], seeds3.back()[1], seeds3.back()[2], 0.25});
+  }
+  ProjectionSettings st;
+  st.tolerance = 1e-5;
+  st.max_step = 0.2;  // the cap binds on the far seeds
+  ProjectionScratch<V> s3(bounded), s4(mixed);
+  ASSERT_TRUE(s3.finite_limits);
+  ASSERT_FALSE(s4.finite_limits);
+  int clamped = 0;
+  for (std::size_t first = 0; first < seeds3.size(); first += simd::width<V>) {
+    auto q3 = testing::pack<V>(seeds3, first);
+    auto q4 = testing::pack<V>(seeds4, first);
+    const auto m3 = simd::bits<V>(project(bounded, st, q3.data(), s3));
+    const auto m4 = simd::bits<V>(project(mixed, st, q4.data(), s4));
+    EXPECT_EQ(m3, m4);
+    EXPECT_EQ(s3.iterations, s4.iterations);
+    for (int i = 0; i < simd::width<V>; ++i) {
+      const auto a = testing::unpack(q3, i), b = testing::unpack(q4, i);
+      for (int c = 0; c < 3; ++c) {
+        ASSERT_EQ(a[c], b[c]) << "lane " << i << " coordinate " << c;
+        clamped += std::abs(a[c]) == static_cast<double>(static_cast<simd::Scalar<V>>(0.9));
+      }
+      EXPECT_EQ(b[3], 0.25);
+    }
+  }
+  EXPECT_GT(clamped, 0);  // some steps end on a limit
+}
+TEST(Projection, BoundedStepEqualsGeneralStep) {
+  bounded_step_equals_general_step<double>();
+  testing::for_each_lane_width([](auto lanes) { bounded_step_equals_general_step<typename decltype(lanes)::type>(); });
 }
 
 TEST(Projection, CyclicOrderAndAlreadySatisfied) {

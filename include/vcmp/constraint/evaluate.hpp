@@ -102,15 +102,23 @@ Vec3<V> constant_apply(const ConstantPose<simd::Scalar<V>>& b, const Vec3<V>& v)
   return {out[0], out[1], out[2]};
 }
 
-/// A pose constraint's constants in the lane scalar, for the projector's residual of a
-/// world-referenced pose with free rotation: the offset of its frame, its own offset and the
-/// target's inverse.
+/// lift(t) from t's values in the lane scalar (the same numbers).
+template <class V>
+Transform<V> lift_constant(const ConstantPose<simd::Scalar<V>>& t) {
+  Transform<V> o;
+  for (int i = 0; i < 9; ++i) o.r[i] = V(t.r[i]);
+  for (int i = 0; i < 3; ++i) o.p[i] = V(t.p[i]);
+  return o;
+}
+
+/// A pose constraint's constants in the lane scalar, for the projector's residual: the offset of
+/// its frame, its own offset, the target and the target's inverse.
 template <class S>
 struct PoseConstants {
-  ConstantPose<S> frame_offset, offset, target_inverse;
+  ConstantPose<S> frame_offset, offset, target, target_inverse;
   PoseConstants() = default;
   PoseConstants(const Model& m, const Constraint& c)
-      : frame_offset(m.frames[c.frame].offset), offset(c.offset), target_inverse(ConstantPose<S>(c.target).inverse()) {}
+      : frame_offset(m.frames[c.frame].offset), offset(c.offset), target(c.target), target_inverse(target.inverse()) {}
 };
 
 /// What a constraint's residual evaluation leaves for its Jacobian (evaluate_residual, then
@@ -250,9 +258,10 @@ void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>&
     return;
   }
   // The whole pose: the plain products (with ConstantPose's loops the held-orientation residual
-  // took more instructions, lpo +3.7% per project() call).
+  // took more instructions, lpo +3.7% per project() call), of frame_pose_times(c.frame, c.offset)
+  // and lift(c.target) with the constants' lane-scalar values and identity flags (precomputed).
   const Transform<V> H = frame_pose_times(m, kin, c.frame, c.offset);
-  const Transform<V> T = lift<V>(c.target);
+  const Transform<V> T = lift_constant<V>(pc.target);
   Transform<V> rel = H;  // pose of H in the base frame
   Vec3<V> d{V(0), V(0), V(0)};
   if (c.base_frame >= 0) {
@@ -386,15 +395,22 @@ void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const
 
 /// The columns of pose_jacobian_rows with NP position rows, then NR - NP rotation rows, whose
 /// coefficient rows (of M or N) are co[3 t .. 3 t + 2]: a fixed count, so they stay in registers.
+/// Row t's entries are zero in the lanes of inside[t] (the hinge, applied before the store).
 template <int NP, int NR, class V>
-void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData<V>& kin, const EvalCache<V>& k, const V* co, V* J) {
+void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData<V>& kin, const EvalCache<V>& k, const V* co,
+                       const simd::Mask<V>* inside, V* J) {
   const int nd = m.dof_count();
   std::array<V, 3 * NR> cf;
   for (int i = 0; i < 3 * NR; ++i) cf[i] = co[i];
+  std::array<simd::Mask<V>, NR> in;
+  for (int t = 0; t < NR; ++t) in[t] = inside[t];
+  const V zero = V(0);
   const auto write = [&](const Vec3<V>& l, const Vec3<V>& w, int col) {
     V* out = J + col;
-    for (int t = 0; t < NP; ++t) out[t * nd] = simd::fma(cf[3 * t], l.x, simd::fma(cf[3 * t + 1], l.y, cf[3 * t + 2] * l.z));
-    for (int t = NP; t < NR; ++t) out[t * nd] = simd::fma(cf[3 * t], w.x, simd::fma(cf[3 * t + 1], w.y, cf[3 * t + 2] * w.z));
+    for (int t = 0; t < NP; ++t)
+      out[t * nd] = simd::select(in[t], zero, simd::fma(cf[3 * t], l.x, simd::fma(cf[3 * t + 1], l.y, cf[3 * t + 2] * l.z)));
+    for (int t = NP; t < NR; ++t)
+      out[t * nd] = simd::select(in[t], zero, simd::fma(cf[3 * t], w.x, simd::fma(cf[3 * t + 1], w.y, cf[3 * t + 2] * w.z)));
   };
   Vec3<V> l, w;
   for (int b : c.chain_a) {
@@ -417,7 +433,6 @@ void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData
 /// only when a rotation row is asked for.
 template <class V>
 void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, const EvalCache<V>& k, const int* rows, int nr, V* J) {
-  const int nd = m.dof_count();
   const std::array<V, 9>& M = k.M;
   // Row t's coefficients: M's row (position rows, the first np) or N's (rotation rows).
   std::array<V, 18> co;
@@ -432,11 +447,20 @@ void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, 
       for (int j = 0; j < 3; ++j) co[3 * t + j] = simd::fma(L[3 * i], M[j], simd::fma(L[3 * i + 1], M[3 + j], L[3 * i + 2] * M[6 + j]));
     }
   }
+  // hinge_jacobian on these rows: zero in the lanes strictly inside the row's bounds.
+  std::array<simd::Mask<V>, 6> inside;
+  for (int t = 0; t < nr; ++t) {
+    const int r = rows[t];
+    inside[t] = simd::mask_false<V>();
+    if (!(c.lower[r] < c.upper[r])) continue;
+    const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
+    inside[t] = so3::mask_and<V>(k.f[r] >= lo, k.f[r] <= hi);
+  }
   const KinematicsData<V>& kin = *s.kin;
   switch (4 * np + (nr - np)) {
-#define VCMP_POSE_ROWS(P, R)                                 \
-  case 4 * P + R:                                            \
-    pose_rows_columns<P, P + R>(m, c, kin, k, co.data(), J); \
+#define VCMP_POSE_ROWS(P, R)                                                \
+  case 4 * P + R:                                                           \
+    pose_rows_columns<P, P + R>(m, c, kin, k, co.data(), inside.data(), J); \
     break;
     VCMP_POSE_ROWS(0, 1)
     VCMP_POSE_ROWS(0, 2)
@@ -456,15 +480,6 @@ void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, 
 #undef VCMP_POSE_ROWS
     default:
       break;
-  }
-  for (int t = 0; t < nr; ++t) {  // hinge_jacobian on these rows (nothing to zero if no lane is inside)
-    const int r = rows[t];
-    if (!(c.lower[r] < c.upper[r])) continue;
-    const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
-    const auto inside = so3::mask_and<V>(k.f[r] >= lo, k.f[r] <= hi);
-    if (!simd::any(inside)) continue;
-    V* row = J + t * nd;
-    for (int j : c.cols) row[j] = simd::select(inside, V(0), row[j]);
   }
 }
 

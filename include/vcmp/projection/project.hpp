@@ -60,6 +60,11 @@ class ProjectionScratch {
   std::vector<char> all_bodies;
   bool union_all_bodies = false;
   std::vector<simd::Scalar<V>> lower, upper;  // joint limits in the lane scalar, rounded inward
+  bool finite_limits = true;                  // every joint limit is finite
+  // Per constraint: its rows whose bounds are equal (bit r), and whether a cyclic InnerLM step may
+  // use only some of its rows (ProjectionSettings::reduce_rows: a pose with distinct_dofs).
+  std::vector<unsigned> equality_rows;
+  std::vector<char> reducible;
   // Sparsity of the Jacobian: for each pair (a, b) of constraints the columns both can depend on
   // (Constraint::cols intersected, pair_cols[a * size + b]); InnerLM steps sum over these only.
   std::vector<std::vector<int>> pair_cols;

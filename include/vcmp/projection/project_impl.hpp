@@ -217,6 +217,15 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   for (int c = 0; c < nd; ++c) {
     lower.push_back(detail::inward<simd::Scalar<V>>(set.lower_limits()[c], false));
     upper.push_back(detail::inward<simd::Scalar<V>>(set.upper_limits()[c], true));
+    finite_limits = finite_limits && std::isfinite(set.lower_limits()[c]) && std::isfinite(set.upper_limits()[c]);
+  }
+  for (std::size_t ci = 0; ci < m; ++ci) {
+    const Constraint& c = set[ci];
+    unsigned eq = 0;
+    for (int r = 0; r < c.rows && r < 32; ++r)
+      if (!(c.lower[r] < c.upper[r])) eq |= 1u << r;
+    equality_rows.push_back(eq);
+    reducible.push_back(c.rows <= 6 && jacobian_rows_supported(set, ci));
   }
 }
 
@@ -277,14 +286,16 @@ VCMP_INLINE void row_dots(const V* Ji, const V* Jc, int n, int jn, const std::ve
 
 /// dq[col] += sum over i of Ja[i * n + col] * x[i] (i in increasing order) for the columns `cols`,
 /// four columns at a time (independent sums in flight; each column's sum in the same order).
+/// `from_zero`: dq's values on `cols` are taken as zero (not read).
 template <class V>
-VCMP_INLINE void add_transposed(const V* Ja, int rows, int n, const V* x, const std::vector<int>& cols, V* dq) {
+VCMP_INLINE void add_transposed(const V* Ja, int rows, int n, const V* x, const std::vector<int>& cols, V* dq, bool from_zero = false) {
   const int nc = static_cast<int>(cols.size());
   const int* cl = cols.data();
   int t = 0;
   for (; t + 4 <= nc; t += 4) {
     const int c0 = cl[t], c1 = cl[t + 1], c2 = cl[t + 2], c3 = cl[t + 3];
-    V a0 = dq[c0], a1 = dq[c1], a2 = dq[c2], a3 = dq[c3];
+    V a0 = V(0), a1 = V(0), a2 = V(0), a3 = V(0);
+    if (!from_zero) a0 = dq[c0], a1 = dq[c1], a2 = dq[c2], a3 = dq[c3];
     for (int i = 0; i < rows; ++i) {
       const V* Ji = Ja + i * n;
       const V xi = x[i];
@@ -300,7 +311,7 @@ VCMP_INLINE void add_transposed(const V* Ja, int rows, int n, const V* x, const 
   }
   for (; t < nc; ++t) {
     const int col = cl[t];
-    V acc = dq[col];
+    V acc = from_zero ? V(0) : dq[col];
     for (int i = 0; i < rows; ++i) acc = simd::fma(Ja[i * n + col], x[i], acc);
     dq[col] = acc;
   }
@@ -414,8 +425,12 @@ void reduced_step(const ConstraintSet& set, const ProjectionSettings& st, std::s
     b[i] = e[i];
   }
   solve_spd(A, b, nr);
-  for (int c = 0; c < n; ++c) dq[c] = V(0);
-  add_transposed(J, nr, n, b, set[ci].cols, dq);
+  // The other columns are zero; when the constraint's columns are all of them, the sums start
+  // from zero instead of from a zeroed dq (the same values).
+  const bool all_cols = static_cast<int>(set[ci].cols.size()) == n;
+  if (!all_cols)
+    for (int c = 0; c < n; ++c) dq[c] = V(0);
+  add_transposed(J, nr, n, b, set[ci].cols, dq, all_cols);
 }
 
 /// q -= rate * dq on lanes in `move` (norm capped, limits clamped).
@@ -434,6 +449,13 @@ void apply_step(const ConstraintSet& set, const ProjectionSettings& st, const si
     scale = simd::select(step > cap, rate * cap / simd::max(step, V(S(1e-30))), rate);
   }
   scale = simd::select(move, scale, V(0));
+  if (s.finite_limits) {  // every coordinate bounded: the loop below without its tests
+    for (int c = 0; c < n; ++c) {
+      const V v = simd::min(simd::max(simd::fnma(scale, dq[c], q[c]), V(s.lower[c])), V(s.upper[c]));
+      q[c] = simd::select(move, v, q[c]);
+    }
+    return;
+  }
   const auto& lo = set.lower_limits();
   const auto& hi = set.upper_limits();
   for (int c = 0; c < n; ++c) {
@@ -486,12 +508,14 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
         const M need = so3::mask_and<V>(active, r2 > tol2);
         if (!simd::any(need)) continue;
         int rows[6], nr = 0;
-        const bool reduce = st.reduce_rows && st.method == ProjectionMethod::InnerLM && c.rows <= 6 && jacobian_rows_supported(set, ci);
-        if (reduce)
+        const bool reduce = st.reduce_rows && st.method == ProjectionMethod::InnerLM && s.reducible[ci];
+        if (reduce) {
+          const unsigned eq = s.equality_rows[ci];
           for (int r = 0; r < c.rows; ++r) {
             if ((c.free_rows >> r) & 1u) continue;  // zero residual and Jacobian row in every lane
-            if (!(c.lower[r] < c.upper[r]) || simd::any(so3::mask_and<V>(need, s.e[r] != V(0)))) rows[nr++] = r;
+            if (((eq >> r) & 1u) || simd::any(so3::mask_and<V>(need, s.e[r] != V(0)))) rows[nr++] = r;
           }
+        }
         if (reduce && nr > 0) {
           V* e = s.e.data();
           for (int t = 0; t < nr; ++t) e[t] = e[rows[t]];  // rows[t] >= t: in place

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <thread>
 
+#include "unit_sphere.hpp"
 #include "vcmp/planning/planner.hpp"
 #include "vcmp/robot/model.hpp"
 
@@ -49,15 +50,7 @@ std::unique_ptr<Space<V>> sphere_space() {
   auto batch = [](const V* q) { return !((simd::abs(q[2]) < V(0.1f)) && (q[0] < V(0.8f))); };
   auto point = [](const double* q) { return !(std::abs(q[2]) < 0.1 && q[0] < 0.8); };
   auto s = std::make_unique<FunctionSpace<V>>(std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2}, batch, point);
-  s->set_constraint(
-      1,
-      [](const V* q, V* f, V* J) {
-        const V r = simd::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
-        f[0] = r - V(1.0f);
-        const V inv = V(1.0f) / simd::max(r, V(1e-6f));
-        for (int j = 0; j < 3; ++j) J[j] = q[j] * inv;
-      },
-      [](const double* q, double* f) { f[0] = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]) - 1; }, 1e-4);
+  test::constrain_to_unit_sphere(*s);
   return s;
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "unit_sphere.hpp"
 #include "vcmp/io/problem.hpp"
 #include "vcmp/planning/planner.hpp"
 #include "vcmp/whole_body/quasi_static.hpp"
@@ -63,15 +64,7 @@ std::unique_ptr<Space<V>> dusty_sphere() {
     return dust_free(p) && !(std::abs(q[2]) < 0.1 && q[0] < 0.8);
   };
   auto s = std::make_unique<FunctionSpace<V>>(std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2}, batch, point);
-  s->set_constraint(
-      1,
-      [](const V* q, V* f, V* J) {
-        const V r = simd::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
-        f[0] = r - V(1.0f);
-        const V inv = V(1.0f) / simd::max(r, V(1e-6f));
-        for (int j = 0; j < 3; ++j) J[j] = q[j] * inv;
-      },
-      [](const double* q, double* f) { f[0] = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]) - 1; }, 1e-4);
+  test::constrain_to_unit_sphere(*s);
   return s;
 }
 
@@ -177,26 +170,18 @@ TEST(ProjectedSamplesRobots, OffByDefaultAndDeterministic) {
 // when the converged samples were not collision-checked.
 TEST(ProjectedSamplesRobots, PandaLineAndMazePathsValid) {
   long on_manifold = 0;
-  for (int index : {35, 3, 20, 41}) {
-    for (std::uint64_t seed : {2000 + static_cast<std::uint64_t>(index), std::uint64_t{1}, std::uint64_t{2}}) {
-      SCOPED_TRACE("lp problem " + std::to_string(index) + ", seed " + std::to_string(seed));
-      const Problem p =
-          load(line_problem(index), {"seed=" + std::to_string(seed), "time_limit=60", "max_iterations=200000", "projected_samples=true"});
-      const PlanResult r = plan(p);
-      expect_valid(p, r);
-      on_manifold += r.stats.samples_valid;
-    }
-  }
-  for (int index : {1, 17, 58}) {
-    for (std::uint64_t seed : {1, 2}) {
-      SCOPED_TRACE("maze problem " + std::to_string(index) + ", seed " + std::to_string(seed));
-      const Problem p =
-          load(maze_problem(index), {"seed=" + std::to_string(seed), "time_limit=60", "max_iterations=200000", "projected_samples=true"});
-      const PlanResult r = plan(p);
-      expect_valid(p, r);
-      on_manifold += r.stats.samples_valid;
-    }
-  }
+  auto run = [&](const std::string& what, const std::string& problem, std::uint64_t seed) {
+    SCOPED_TRACE(what + ", seed " + std::to_string(seed));
+    const Problem p = load(problem, {"seed=" + std::to_string(seed), "time_limit=60", "max_iterations=200000", "projected_samples=true"});
+    const PlanResult r = plan(p);
+    expect_valid(p, r);
+    on_manifold += r.stats.samples_valid;
+  };
+  for (int index : {35, 3, 20, 41})
+    for (std::uint64_t seed : {2000 + static_cast<std::uint64_t>(index), std::uint64_t{1}, std::uint64_t{2}})
+      run("lp problem " + std::to_string(index), line_problem(index), seed);
+  for (int index : {1, 17, 58})
+    for (std::uint64_t seed : {1, 2}) run("maze problem " + std::to_string(index), maze_problem(index), seed);
   EXPECT_GT(on_manifold, 0);
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "unit_sphere.hpp"
 #include "vcmp/io/problem.hpp"
 #include "vcmp/planning/rng.hpp"
 
@@ -110,14 +111,7 @@ TEST(Tangent, FunctionSpaceSphere) {
   auto s = std::make_unique<planning::FunctionSpace<V>>(
       std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2}, [](const V*) { return simd::mask_true<V>(); },
       [](const double*) { return true; });
-  s->set_constraint(
-      1,
-      [](const V* q, V* f, V* J) {
-        const V r = simd::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
-        f[0] = r - V(1.0f);
-        for (int j = 0; j < 3; ++j) J[j] = q[j] / r;
-      },
-      [](const double* q, double* f) { f[0] = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]) - 1; });
+  planning::test::constrain_to_unit_sphere(*s);
   planning::Rng rng(9);
   for (int trial = 0; trial < 50; ++trial) {
     float q[3], d[6];

@@ -377,13 +377,15 @@ std::uint32_t Planner<V>::probe_edges(const float* a, const float* cands, std::u
 }
 
 template <class V>
+void Planner<V>::draw_uniform(float* x) {
+  for (int j = 0; j < dof_; ++j) x[j] = std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo_[j], hi_[j]);
+}
+
+template <class V>
 void Planner<V>::draw_sample_batch() {
   const int n = dof_;
   samples_.resize(static_cast<std::size_t>(W) * n);
-  for (int l = 0; l < W; ++l)
-    for (int j = 0; j < n; ++j)
-      samples_[static_cast<std::size_t>(l) * n + j] =
-          std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo_[j], hi_[j]);
+  for (int l = 0; l < W; ++l) draw_uniform(samples_.data() + static_cast<std::size_t>(l) * n);
   ++st_.sample_batches;
   // First-lane mode and one more iteration (as the stage-1 candidates): most uniform samples lie
   // far from the manifold, and waiting for all lanes would cost the slowest lane's iterations.
@@ -646,7 +648,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
       on_manifold = (samples_ok_ >> l) & 1u;
     } else {
       for (int tries = 0; tries < 100; ++tries) {
-        for (int j = 0; j < n; ++j) x[j] = std::clamp(static_cast<float>(rng_.uniform(space_->lower(j), space_->upper(j))), lo_[j], hi_[j]);
+        draw_uniform(x.data());
         if (!s_.dynamic_domain) break;
         float d2 = 0;
         const int near = ta.nearest(x.data(), &d2);

@@ -171,14 +171,21 @@ void hinge_residual(const Constraint& c, const V* f, V* e) {
   }
 }
 
+/// Lanes where row r's value f_r lies within its bounds (the hinge's flat part; false on
+/// equality rows).
+template <class V>
+simd::Mask<V> inside_bounds(const Constraint& c, int r, const V& f_r) {
+  if (!(c.lower[r] < c.upper[r])) return simd::mask_false<V>();
+  return so3::mask_and<V>(f_r >= lift<V>(c.lower[r]), f_r <= lift<V>(c.upper[r]));
+}
+
 /// Rows strictly inside their bounds get a zero Jacobian (only c.cols are touched: the other
 /// columns are zero).
 template <class V>
 void hinge_jacobian(const Constraint& c, int nd, const V* f, V* J) {
   for (int r = 0; r < c.rows; ++r) {
     if (!(c.lower[r] < c.upper[r])) continue;
-    const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
-    const auto inside = so3::mask_and<V>(f[r] >= lo, f[r] <= hi);
+    const auto inside = inside_bounds(c, r, f[r]);
     V* row = J + r * nd;
     for (int j : c.cols) row[j] = simd::select(inside, V(0), row[j]);
   }
@@ -449,13 +456,7 @@ void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, 
   }
   // hinge_jacobian on these rows: zero in the lanes strictly inside the row's bounds.
   std::array<simd::Mask<V>, 6> inside;
-  for (int t = 0; t < nr; ++t) {
-    const int r = rows[t];
-    inside[t] = simd::mask_false<V>();
-    if (!(c.lower[r] < c.upper[r])) continue;
-    const V lo = lift<V>(c.lower[r]), hi = lift<V>(c.upper[r]);
-    inside[t] = so3::mask_and<V>(k.f[r] >= lo, k.f[r] <= hi);
-  }
+  for (int t = 0; t < nr; ++t) inside[t] = inside_bounds(c, rows[t], k.f[rows[t]]);
   const KinematicsData<V>& kin = *s.kin;
   switch (4 * np + (nr - np)) {
 #define VCMP_POSE_ROWS(P, R)                                                \

@@ -149,6 +149,8 @@ class Planner {
   /// projected_samples: draws the next batch of W uniform samples into samples_, projects them at
   /// once, and sets samples_ok_ to the lanes that converged and are valid.
   void draw_sample_batch();
+  /// A uniform sample within the bounds (clamped to the limits rounded inward).
+  void draw_uniform(float* x);
   void load_batch(const float* pts, int n);
   void store_batch(float* pts, int n) const;
   float dist(const float* a, const float* b) const;

@@ -1,38 +1,33 @@
-// Python bindings: models, batched forward kinematics.
-#include <pybind11/numpy.h>
-#include <pybind11/pybind11.h>
+// Python module `vcmp`: robot models and batched forward kinematics (here), planning problems
+// (problem.cpp). A thin front end over the C++ API; errors raise vcmp.Error (a ValueError).
 #include <pybind11/stl.h>
 
+#include "arrays.hpp"
 #include "vcmp/io/robot_loader.hpp"
 #include "vcmp/robot/kinematics.hpp"
 
-namespace py = pybind11;
 using namespace vcmp;
+using namespace vcmp::python;
+
+namespace vcmp::python {
+void bind_problem(py::module_& mod);
+}
 
 namespace {
 
-using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
 // Rows of q (n x dof) -> frame poses (n x 7: x, y, z, qw, qx, qy, qz).
 Array frame_poses(const Model& m, Array q, const std::string& frame) {
-  if (q.ndim() == 1) q = q.reshape({py::ssize_t(1), q.shape(0)});
-  if (q.ndim() != 2 || q.shape(1) != m.dof_count())
-    throw Error("q must have shape (n, " + std::to_string(m.dof_count()) + ") for robot '" + m.name + "'");
   const int f = m.frame_index(frame);
-  const auto n = q.shape(0);
-  Array out({n, py::ssize_t(7)});
-  auto in = q.unchecked<2>();
+  const auto qs = rows(m, q, "q");
+  Array out({static_cast<py::ssize_t>(qs.size()), py::ssize_t(7)});
   auto o = out.mutable_unchecked<2>();
   KinematicsData<double> d(m);
-  std::vector<double> row(m.dof_count());
-  for (py::ssize_t i = 0; i < n; ++i) {
-    for (int j = 0; j < m.dof_count(); ++j) row[j] = in(i, j);
-    m.check_configuration(row, "q[" + std::to_string(i) + "]");
-    forward_kinematics(m, row.data(), d);
+  for (std::size_t i = 0; i < qs.size(); ++i) {
+    forward_kinematics(m, qs[i].data(), d);
     const Transformd t = frame_pose(m, d, f);
     const auto w = to_quaternion(t);
-    for (int k = 0; k < 3; ++k) o(i, k) = t.p[k];
-    for (int k = 0; k < 4; ++k) o(i, 3 + k) = w[k];
+    for (int k = 0; k < 3; ++k) o(static_cast<py::ssize_t>(i), k) = t.p[k];
+    for (int k = 0; k < 4; ++k) o(static_cast<py::ssize_t>(i), 3 + k) = w[k];
   }
   return out;
 }
@@ -77,4 +72,5 @@ PYBIND11_MODULE(vcmp, mod) {
       "load_robot", [](const std::string& spec, const std::string& srdf) { return std::make_shared<Model>(load_robot(spec, srdf)); },
       py::arg("robot"), py::arg("srdf") = "", "A built-in robot by name (panda, iiwa14) or a URDF path.");
   mod.def("builtin_robots", &builtin_robots);
+  bind_problem(mod);
 }

@@ -166,6 +166,7 @@ std::vector<Settable> settables(Problem& p) {
           {"direct_edge", Settable::Bool, &s.direct_edge},
           {"edge_probes", Settable::Bool, &s.edge_probes},
           {"projected_samples", Settable::Bool, &s.projected_samples},
+          {"sample_steps", Settable::Int, &s.sample_steps},
           {"projection.tolerance", Settable::Real, &o.tolerance},
           {"projection.check_tolerance", Settable::Real, &o.check_tolerance},
           {"projection.max_iterations", Settable::Int, &o.max_iterations},

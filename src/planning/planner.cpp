@@ -44,6 +44,7 @@ void PlannerSettings::check() const {
   if (partial_min_points < 1) bad_setting("partial_min_points", "must be at least 1");
   if (edge_attempts < 1) bad_setting("edge_attempts", "must be at least 1");
   if (candidate_iterations < 0) bad_setting("candidate_iterations", "must be >= 0");
+  if (sample_steps < 1) bad_setting("sample_steps", "must be at least 1");
   if (projected_samples && dynamic_domain)
     bad_setting("projected_samples", "cannot be combined with 'dynamic_domain' (a projected sample is not redrawn)");
 }
@@ -656,7 +657,24 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
       }
     }
     int added = -1;
-    if (extend(ta, x.data(), on_manifold, added) != Extend::Trapped) {
+    const Extend e = extend(ta, x.data(), on_manifold, added);
+    // sample_steps > 1: the tree goes on toward the sample, as connect does toward a node, while a
+    // step adds a node closer to it than the last; connect then starts from the last such node.
+    if (e == Extend::Advanced && s_.sample_steps > 1) {
+      float last = dist(ta.node(added), x.data());
+      for (int k = 1; k < s_.sample_steps; ++k) {
+        ++st_.sample_extra_steps;
+        int got = -1;
+        const Extend e2 = extend(ta, x.data(), on_manifold, got);
+        if (e2 == Extend::Trapped) break;
+        const float gap = dist(ta.node(got), x.data());
+        if (!(gap < last)) break;
+        last = gap;
+        added = got;
+        if (e2 == Extend::Reached) break;
+      }
+    }
+    if (e != Extend::Trapped) {
       std::copy_n(ta.node(added), n, target.data());
       if (int got = -1; connect(tb, target.data(), got)) {
         solved = true;

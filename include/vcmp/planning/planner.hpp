@@ -11,6 +11,8 @@
 // One-stage variant: the points along the edge to the unprojected steer point are projected.
 // Projected samples (optional): the uniform samples are drawn a batch of lanes at a time and
 // projected together; the converged ones that are valid are extended to as on-manifold targets.
+// Sample steps: the tree takes up to sample_steps extend steps toward each sample (2 by default),
+// each from the node just added and only while it gets closer; connect starts from the last.
 #pragma once
 
 #include <chrono>
@@ -49,6 +51,8 @@ struct PlannerSettings {
   bool edge_probes = true;            // two-stage: after a failed edge, probe the other candidates' edges in one batch
   bool projected_samples = false;     // constrained: samples drawn a batch of lanes at a time and projected together; the
                                       // converged, valid ones are on-manifold targets (an edge straight to them within range)
+  int sample_steps = 2;               // extend steps toward each sample: after the first, the tree keeps stepping toward it
+                                      // from the node just added while each step gets closer (1: RRT-Connect's single step)
   bool simplify = true;               // shortcut the path
   int simplify_attempts = 200;
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
@@ -68,6 +72,7 @@ struct PlannerStats {
   long endpoint_double_checks = 0;                                        // endpoints the float shortcut could not certify
   long stage1_iterations = 0;                                             // projection iterations of the two-stage candidates
   long sample_batches = 0, samples_converged = 0, samples_valid = 0;      // projected_samples: batches, converged, also valid
+  long sample_extra_steps = 0;                                            // sample_steps > 1: steps after the first toward a sample
   long projections = 0, projection_iterations = 0, validity_batches = 0;  // batched project calls, their iterations, valid calls
 };
 

@@ -11,6 +11,7 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace vcmp {
 namespace collision {
@@ -203,6 +204,63 @@ void set_bound(PackedLink& l, const Vec3d& c, double r) {
   l.c[1] = static_cast<float>(c.y);
   l.c[2] = static_cast<float>(c.z);
   l.radius = static_cast<float>(r + kPad);
+}
+
+// A link's bound with its centre on the segment between two of its spheres, sphere b + w (sphere a -
+// sphere b), if that bound is at most kBoundSlack larger than the given one (centre c, radius): the
+// checker then finds its world centre from the two spheres' world centres (3 subtractions and 3 FMAs
+// instead of placing a body-frame point: 9 FMAs and 12 loads; 512-bit FMAs are the scarce resource
+// on AVX-512 machines that execute them in two halves). All Panda links but panda_link6 (0.4 mm
+// larger) and the maze's pen get one, up to 1.8 mm smaller than the box-centred bound. The radius is
+// that of the float centre, with set_bound's margin. False (nothing changed) if there is none.
+constexpr double kBoundSlack = 1e-4;  // a segment bound may be this much larger (m)
+bool segment_bound(const PackedRobot& R, std::span<const int> spheres, float (&c)[3], float& radius, int& a_out, int& b_out, float& w_out) {
+  if (spheres.empty()) return false;
+  auto at = [&](int i) { return Vec3d{R.x[i], R.y[i], R.z[i]}; };
+  auto reach = [&](const Vec3d& p) {
+    double r = 0;
+    for (const int i : spheres) {
+      const Vec3d d = at(i) - p;
+      r = std::max(r, std::sqrt(dot(d, d)) + R.r[i]);
+    }
+    return r;
+  };
+  auto point = [&](int a, int b, double w) { return at(b) + w * (at(a) - at(b)); };
+  // Each pair at the point nearest the given centre, then the best few refined (the radius is
+  // convex along the segment).
+  const Vec3d c0{c[0], c[1], c[2]};
+  std::vector<std::tuple<double, int, int>> found;
+  for (std::size_t x = 0; x < spheres.size(); ++x)
+    for (std::size_t y = x; y < spheres.size(); ++y) {
+      const int a = spheres[x], b = spheres[y];
+      const Vec3d e = at(a) - at(b);
+      const double ee = dot(e, e);
+      const double w = ee > 0 ? std::clamp(dot(c0 - at(b), e) / ee, 0.0, 1.0) : 0.0;
+      found.emplace_back(reach(point(a, b, w)), a, b);
+    }
+  std::sort(found.begin(), found.end());
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < std::min<std::size_t>(found.size(), 4); ++k) {
+    const int a = std::get<1>(found[k]), b = std::get<2>(found[k]);
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 60 && a != b; ++it) {
+      const double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
+      if (reach(point(a, b, m1)) < reach(point(a, b, m2)))
+        hi = m2;
+      else
+        lo = m1;
+    }
+    const float w = a == b ? 0.0f : static_cast<float>(0.5 * (lo + hi));
+    const double r = reach(point(a, b, w)) + kPad;
+    if (r < best && r <= radius + kBoundSlack) best = r, a_out = a, b_out = b, w_out = w;
+  }
+  if (!std::isfinite(best)) return false;
+  const Vec3d p = point(a_out, b_out, w_out);
+  c[0] = static_cast<float>(p.x);
+  c[1] = static_cast<float>(p.y);
+  c[2] = static_cast<float>(p.z);
+  radius = static_cast<float>(best);
+  return true;
 }
 
 float round_down(double v) {
@@ -682,6 +740,11 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
     }
   }
 
+  for (PackedLink& L : R.links) {
+    std::vector<int> spheres(L.end - L.begin);
+    std::iota(spheres.begin(), spheres.end(), L.begin);
+    segment_bound(R, spheres, L.c, L.radius, L.bound_a, L.bound_b, L.bound_w);
+  }
   prune_pairs(m, R, use_cache);
   for (const float r : R.r) R.r2.push_back(r * r);
   make_groups(R);
@@ -788,16 +851,24 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
   for (int l = 0; l < nl; ++l) {
     const PackedLink& L = R.links[l];
     const Transform<V>& t = s.kin.body_pose[L.body];
-    const Vec3<V> c = place(t, L.c[0], L.c[1], L.c[2]);
-    s.lx[l] = c.x;
-    s.ly[l] = c.y;
-    s.lz[l] = c.z;
-    if (!L.attachment) continue;
-    for (int i = L.begin; i < L.end; ++i) {
-      const Vec3<V> p = place(t, R.x[i], R.y[i], R.z[i]);
-      s.kin.sx[i] = p.x;
-      s.kin.sy[i] = p.y;
-      s.kin.sz[i] = p.z;
+    if (L.attachment)
+      for (int i = L.begin; i < L.end; ++i) {
+        const Vec3<V> p = place(t, R.x[i], R.y[i], R.z[i]);
+        s.kin.sx[i] = p.x;
+        s.kin.sy[i] = p.y;
+        s.kin.sz[i] = p.z;
+      }
+    if (L.bound_a >= 0) {  // on the segment between two of its spheres
+      const int a = L.bound_a, b = L.bound_b;
+      const V w(L.bound_w);
+      s.lx[l] = simd::fma(w, X[a] - X[b], X[b]);
+      s.ly[l] = simd::fma(w, Y[a] - Y[b], Y[b]);
+      s.lz[l] = simd::fma(w, Z[a] - Z[b], Z[b]);
+    } else {
+      const Vec3<V> c = place(t, L.c[0], L.c[1], L.c[2]);
+      s.lx[l] = c.x;
+      s.ly[l] = c.y;
+      s.lz[l] = c.z;
     }
   }
   // Removes hit lanes; true when checking can stop.

@@ -207,6 +207,46 @@ TEST(Robot, SphereGroupsCoverTheirLinks) {
   EXPECT_EQ(grouped, 2);  // panda_link5 (12 spheres), panda_hand (18); the pen (9) has none
 }
 
+// A link's bound with its centre on the segment between two of its spheres (the checker finds it from
+// their world centres): it contains every sphere of the link at random configurations, and it is
+// used for all Panda links but panda_link6 (whose box-centred bound is 0.4 mm smaller) and for the pen.
+TEST(Robot, SegmentBoundsContainTheirLinks) {
+  const auto m = panda();
+  const CollisionModel cm(m, std::make_shared<const Environment>(), {pen()});
+  const auto& R = cm.packed_robot();
+  int segment = 0;
+  for (const auto& L : R.links) {
+    if (L.bound_a < 0) {
+      EXPECT_EQ(L.name, "panda_link6");
+      continue;
+    }
+    ++segment;
+    EXPECT_TRUE(L.bound_a >= L.begin && L.bound_a < L.end && L.bound_b >= L.begin && L.bound_b < L.end) << L.name;
+    EXPECT_TRUE(L.bound_w >= 0 && L.bound_w <= 1) << L.name;
+  }
+  EXPECT_EQ(segment, static_cast<int>(R.links.size()) - 1);
+  std::mt19937 rng(11);
+  std::vector<Vec3d> c;
+  std::vector<double> r;
+  double tightest = 1e9;
+  for (int t = 0; t < 2000; ++t) {
+    std::vector<double> q;
+    for (const Dof& j : m->dofs) q.push_back(std::uniform_real_distribution<double>(j.lower, j.upper)(rng));
+    cm.world_spheres(q, c, r);
+    for (const auto& L : R.links) {
+      if (L.bound_a < 0) continue;
+      const Vec3d centre = c[L.bound_b] + static_cast<double>(L.bound_w) * (c[L.bound_a] - c[L.bound_b]);
+      for (int i = L.begin; i < L.end; ++i) {
+        const Vec3d d = c[i] - centre;
+        const double slack = L.radius - (std::sqrt(dot(d, d)) + r[i]);
+        EXPECT_GE(slack, 0) << L.name << " sphere " << i - L.begin;
+        tightest = std::min(tightest, slack);
+      }
+    }
+  }
+  EXPECT_LT(tightest, 1e-4);  // tight (a sphere touches each bound up to the padding)
+}
+
 // The bounding-sphere cull after the world box is skipped only for slender links: the pen (its
 // bounding sphere 42 times its box's volume), not Panda's links (at most 2.9). MazeWithPen below
 // checks the verdicts on the path without it against FCL.

@@ -76,6 +76,10 @@ struct PackedLink {
   // The bounding sphere culls obstacles after the world box (false for slender links, where it
   // seldom removes anything the box kept).
   bool ball_cull = true;
+  // If bound_a >= 0: the bounding sphere's centre is sphere bound_b + bound_w (sphere bound_a -
+  // sphere bound_b), in any frame (found from the spheres' world centres).
+  int bound_a = -1, bound_b = -1;
+  float bound_w = 0;
 };
 struct Group {  // a few spheres of one link (nearby along the link) with their bounding sphere
   float c[3], radius;

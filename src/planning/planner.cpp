@@ -230,7 +230,7 @@ std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane, int
 }
 
 template <class V>
-bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial) {
+bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial, double length_limit) {
   out.clear();
   truncated_ = false;
   ++st_.edges;
@@ -279,6 +279,17 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   float* p1 = pts_.data() + n;
   const std::uint32_t conv = project_points(p1, placed, false);
   if (!partial && conv != full(placed)) return ++st_.edge_fail_project, false;
+  // Refinement only adds points between these, so their polyline's length can only grow. The
+  // margin covers float rounding of the sums.
+  const bool bounded = !partial && std::isfinite(length_limit);
+  const double give_up = length_limit * (1 + 1e-5);
+  double polyline = 0;
+  if (bounded) {
+    const int count = static_cast<int>(pts_.size()) / n;
+    for (int i = 1; i < count; ++i)
+      polyline += dist(pts_.data() + static_cast<std::size_t>(i - 1) * n, pts_.data() + static_cast<std::size_t>(i) * n);
+    if (polyline > give_up) return false;
+  }
   if (!partial && !all_valid(p1, placed)) return ++st_.edge_fail_collision, false;
   const std::uint32_t good = partial ? conv & check_valid(p1, placed) : full(placed);
   if (good != full(placed)) {
@@ -326,8 +337,11 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
         const float* v = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l] + 1]) * n;
         const float* mpt = mids_.data() + static_cast<std::size_t>(l) * n;
         const float lim = static_cast<float>(s_.refine_ratio) * glen[g0 + l];
-        if (dist(u, mpt) > lim || dist(mpt, v) > lim) return ++st_.edge_fail_refine_ratio, false;
+        const float du = dist(u, mpt), dv = dist(mpt, v);
+        if (du > lim || dv > lim) return ++st_.edge_fail_refine_ratio, false;
+        if (bounded) polyline += static_cast<double>(du) + dv - glen[g0 + l];
       }
+      if (bounded && polyline > give_up) return false;
       if (!all_valid(mids_.data(), k)) return ++st_.edge_fail_refine_collision, false;
       pts_.insert(pts_.end(), mids_.begin(), mids_.begin() + static_cast<std::ptrdiff_t>(k) * n);
     }
@@ -534,13 +548,14 @@ std::vector<float> Planner<V>::simplify(std::vector<float> path) {
     double seg = 0;
     for (int k = i; k < j; ++k)
       seg += dist(path.data() + static_cast<std::size_t>(k) * n, path.data() + static_cast<std::size_t>(k + 1) * n);
-    if (dist(pi, pj) >= seg * (1 - 1e-4)) continue;
-    if (!make_edge(pi, pj, false, dense)) continue;
+    const double keep_below = seg * (1 - 1e-4);  // a shortcut must be this much shorter
+    if (dist(pi, pj) >= keep_below) continue;
+    if (!make_edge(pi, pj, false, dense, false, keep_below)) continue;
     double len = dist(pi, dense.data());
     const int dm = static_cast<int>(dense.size()) / n;
     for (int k = 1; k < dm; ++k)
       len += dist(dense.data() + static_cast<std::size_t>(k - 1) * n, dense.data() + static_cast<std::size_t>(k) * n);
-    if (len >= seg * (1 - 1e-4)) continue;
+    if (len >= keep_below) continue;
     out.assign(path.begin(), path.begin() + static_cast<std::ptrdiff_t>(i + 1) * n);
     out.insert(out.end(), dense.begin(), dense.end() - n);  // dense ends with pj, kept from path
     out.insert(out.end(), path.begin() + static_cast<std::ptrdiff_t>(j) * n, path.end());

@@ -17,6 +17,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -119,6 +120,7 @@ class Planner {
   const PlannerSettings& settings() const { return s_; }
 
  private:
+  friend struct PlannerInternals;  // tests reach make_edge through it
   static constexpr int W = simd::width<V>;
   struct Tree {
     int dof = 0;
@@ -139,7 +141,10 @@ class Planner {
   /// Dense points strictly after a up to b (last); b is projected too when project_end.
   /// partial (constrained only): if a point of the first batch fails, keep the valid prefix
   /// (at least partial_min_points points) and set truncated_.
-  bool make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial = false);
+  /// length_limit (constrained, not partial): give up, before its collision checks, once the polyline
+  /// through the points projected so far (a lower bound of the finished edge's length) exceeds it.
+  bool make_edge(const float* a, const float* b, bool project_end, std::vector<float>& out, bool partial = false,
+                 double length_limit = std::numeric_limits<double>::infinity());
   /// Validity bits of n <= lanes points (rows of pts).
   std::uint32_t check_valid(const float* pts, int n);
   /// True when all n <= lanes points are valid (may stop at the first invalid one).

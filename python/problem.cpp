@@ -38,17 +38,7 @@ void for_batches(const std::vector<std::vector<double>>& q, int dof, F&& f) {
 
 py::dict stats_dict(const planning::PlannerStats& s) {
   py::dict d;
-  d["extends"] = s.extends;
-  d["extends_trapped"] = s.extends_trapped;
-  d["connects"] = s.connects;
-  d["connect_steps"] = s.connect_steps;
-  d["edges"] = s.edges;
-  d["edge_fail_project"] = s.edge_fail_project;
-  d["edge_fail_collision"] = s.edge_fail_collision;
-  d["edge_fail_spacing"] = s.edge_fail_spacing;
-  d["projections"] = s.projections;
-  d["projection_iterations"] = s.projection_iterations;
-  d["validity_batches"] = s.validity_batches;
+  planning::for_each_counter(s, [&](const char* name, long v) { d[name] = v; });
   return d;
 }
 

@@ -41,7 +41,7 @@ namespace fs = std::filesystem;
 
 struct BenchOptions {
   std::string suite, problems, format, scene, robot, srdf, out;
-  bool keep_orientation = false, save_paths = false;
+  bool keep_orientation = false, save_paths = false, stats = false;
   long limit = 0, first = 0, baseline_limit = 0;
   long seeds = -1;  // whole-body: seeds per task (unset: 30); Panda suites: vcmp runs per problem (unset: 1)
   int threads = 1;
@@ -226,6 +226,11 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
   r["nodes"] = res.nodes;
   r["path_cost"] = res.cost;
   r["simplified_cost"] = res.simplified_cost;
+  if (o.stats && !is_ompl(planner)) {
+    json st = json::object();
+    planning::for_each_counter(res.stats, [&](const char* name, long v) { st[name] = v; });
+    r["stats"] = st;
+  }
   if (!res.solved()) r["reason"] = res.reason;
   bool valid = false;
   if (res.solved()) {
@@ -516,6 +521,7 @@ const Register bench{
                     "OMPL's own ProjectedStateSampler (clamps projected samples to the bounds, off the manifold)");
        app.add_option("--seed", o->seed, "Base seed (problem or seed i uses seed + i)")->capture_default_str();
        app.add_flag("--save-paths", o->save_paths, "Store every path in results.jsonl");
+       app.add_flag("--stats", o->stats, "Store the vcmp planners' counters (PlannerStats) in results.jsonl as \"stats\"");
        app.add_option("-o,--out", o->out, "Output directory (default: bench-<suite>)");
        app.add_option("--set", o->set, "key=value planner setting overrides");
        app.add_option("--meta", o->meta, "KEY=VALUE written into meta.json (e.g. the commit)");

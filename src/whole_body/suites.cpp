@@ -17,9 +17,10 @@ std::vector<SuiteTask> suite_tasks(const std::string& suite) {
   const std::string dir = example_directory() + "/whole_body/";
   // Digit's uniform samples lie far from its manifold (feet fixed, CoM over the support polygon, closed
   // loops): projected samples (a batch projected at once, the valid ones extended to directly) made
-  // the suite 1.5-3x faster per task (docs/whole_body.md). The bimanual suite keeps plain samples.
+  // the suite 1.5-3x faster per task (docs/whole_body.md); two sample steps 0.84-0.86x CPU on top
+  // (docs/benchmarks.md, Sample steps). The bimanual suite keeps plain samples and single steps.
   std::vector<std::string> settings;
-  if (suite == "humanoid") settings = {"projected_samples=true"};
+  if (suite == "humanoid") settings = {"projected_samples=true", "sample_steps=2"};
   std::vector<SuiteTask> out;
   for (const auto& n : names) out.push_back({n, dir + n + ".json", settings});
   return out;

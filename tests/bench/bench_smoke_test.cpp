@@ -161,6 +161,30 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
   fs::remove_all(dir);
 }
 
+TEST(BenchSmoke, StatsOption) {
+  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_stats";
+  fs::remove_all(dir);
+  ASSERT_EQ(run("bench --suite lp --first 40 --limit 2 --planners vcmp,ompl --timeout 2 --stats -o " + dir.string()), 0);
+  const auto rs = records(dir);
+  ASSERT_EQ(rs.size(), 4u);
+  for (const auto& r : rs) {
+    if (r.at("planner") != "vcmp") {
+      EXPECT_FALSE(r.contains("stats")) << r.dump();
+      continue;
+    }
+    const auto& st = r.at("stats");
+    EXPECT_EQ(st.size(), 29u) << st.dump();
+    // A problem with 80 cubes takes more than the direct edge: extends, each with projections and checks.
+    EXPECT_GT(st.at("extends").get<long>(), 0) << st.dump();
+    EXPECT_GE(st.at("projection_iterations").get<long>(), st.at("projections").get<long>());
+    EXPECT_GT(st.at("validity_batches").get<long>(), 0);
+    EXPECT_EQ(st.at("direct_edges").get<long>(), 1);
+  }
+  fs::remove_all(dir);
+  ASSERT_EQ(run("bench --suite lp --first 40 --limit 1 --planners vcmp --timeout 2 -o " + dir.string()), 0);
+  EXPECT_FALSE(records(dir).at(0).contains("stats"));
+}
+
 TEST(BenchSmoke, ReproduceScriptQuickMode) {
   const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_quick";
   fs::remove_all(dir);

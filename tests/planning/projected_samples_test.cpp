@@ -185,14 +185,16 @@ TEST(ProjectedSamplesRobots, PandaLineAndMazePathsValid) {
   EXPECT_GT(on_manifold, 0);
 }
 
-// The whole-body suites: the humanoid suite turns the setting on, the bimanual one does not; every
+// The whole-body suites: the humanoid suite turns the setting (and two sample steps) on, the bimanual one does not; every
 // task of both plans with it on, and both paths pass the path checker and the quasi-static check.
 TEST(ProjectedSamplesRobots, WholeBodyTasksValid) {
   for (const char* suite : {"humanoid", "bimanual"}) {
     const auto tasks = whole_body::suite_tasks(suite);
     const bool humanoid = std::string(suite) == "humanoid";
     for (const auto& t : tasks) {
-      EXPECT_EQ(t.settings, humanoid ? std::vector<std::string>{"projected_samples=true"} : std::vector<std::string>{}) << t.name;
+      const std::vector<std::string> want =
+          humanoid ? std::vector<std::string>{"projected_samples=true", "sample_steps=2"} : std::vector<std::string>{};
+      EXPECT_EQ(t.settings, want) << t.name;
       for (std::uint64_t seed : {1, 2, 3}) {
         SCOPED_TRACE(t.name + ", seed " + std::to_string(seed));
         std::vector<std::string> sets = t.settings;

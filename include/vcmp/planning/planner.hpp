@@ -11,8 +11,8 @@
 // One-stage variant: the points along the edge to the unprojected steer point are projected.
 // Projected samples (optional): the uniform samples are drawn a batch of lanes at a time and
 // projected together; the converged ones that are valid are extended to as on-manifold targets.
-// Sample steps: the tree takes up to sample_steps extend steps toward each sample (2 by default),
-// each from the node just added and only while it gets closer; connect starts from the last.
+// Sample steps (optional): the tree takes up to sample_steps extend steps toward each sample, each
+// from the node just added and only while it gets closer; connect starts from the last.
 #pragma once
 
 #include <chrono>
@@ -52,7 +52,7 @@ struct PlannerSettings {
   bool edge_probes = true;            // two-stage: after a failed edge, probe the other candidates' edges in one batch
   bool projected_samples = false;     // constrained: samples drawn a batch of lanes at a time and projected together; the
                                       // converged, valid ones are on-manifold targets (an edge straight to them within range)
-  int sample_steps = 2;               // extend steps toward each sample: after the first, the tree keeps stepping toward it
+  int sample_steps = 1;               // extend steps toward each sample: after the first, the tree keeps stepping toward it
                                       // from the node just added while each step gets closer (1: RRT-Connect's single step)
   bool simplify = true;               // shortcut the path
   int simplify_attempts = 200;
@@ -76,6 +76,42 @@ struct PlannerStats {
   long sample_extra_steps = 0;                                            // sample_steps > 1: steps after the first toward a sample
   long projections = 0, projection_iterations = 0, validity_batches = 0;  // batched project calls, their iterations, valid calls
 };
+
+/// Calls f(name, value) for every counter of s, in declaration order (for JSON, Python, reports).
+template <class F>
+void for_each_counter(const PlannerStats& s, F&& f) {
+#define VCMP_COUNTER(name) f(#name, s.name)
+  VCMP_COUNTER(extends);
+  VCMP_COUNTER(extends_trapped);
+  VCMP_COUNTER(connects);
+  VCMP_COUNTER(connect_steps);
+  VCMP_COUNTER(connect_no_progress);
+  VCMP_COUNTER(connect_trapped);
+  VCMP_COUNTER(stage1_none_converged);
+  VCMP_COUNTER(stage1_none_valid);
+  VCMP_COUNTER(stage1_none_in_range);
+  VCMP_COUNTER(edges);
+  VCMP_COUNTER(edge_fail_project);
+  VCMP_COUNTER(edge_fail_collision);
+  VCMP_COUNTER(edge_fail_spacing);
+  VCMP_COUNTER(edge_fail_refine_project);
+  VCMP_COUNTER(edge_fail_refine_ratio);
+  VCMP_COUNTER(edge_fail_refine_collision);
+  VCMP_COUNTER(edge_fail_size);
+  VCMP_COUNTER(direct_edges);
+  VCMP_COUNTER(edge_probe_batches);
+  VCMP_COUNTER(edge_probe_rejects);
+  VCMP_COUNTER(endpoint_double_checks);
+  VCMP_COUNTER(stage1_iterations);
+  VCMP_COUNTER(sample_batches);
+  VCMP_COUNTER(samples_converged);
+  VCMP_COUNTER(samples_valid);
+  VCMP_COUNTER(sample_extra_steps);
+  VCMP_COUNTER(projections);
+  VCMP_COUNTER(projection_iterations);
+  VCMP_COUNTER(validity_batches);
+#undef VCMP_COUNTER
+}
 
 enum class Status { Solved, IterationLimit, TimeLimit, StartInvalid, GoalInvalid };
 const char* to_string(Status s);

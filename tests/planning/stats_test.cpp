@@ -1,0 +1,51 @@
+// for_each_counter lists every PlannerStats counter once, under its member's name, with its value.
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "unit_sphere.hpp"
+#include "vcmp/planning/planner.hpp"
+
+using namespace vcmp;
+using namespace vcmp::planning;
+
+TEST(PlannerStats, EveryCounterListedOnce) {
+  PlannerStats s;
+  long* first = &s.extends;
+  for (std::size_t i = 0; i < sizeof(PlannerStats) / sizeof(long); ++i) first[i] = 1000 + static_cast<long>(i);
+  std::set<std::string> names;
+  std::set<long> values;
+  for_each_counter(s, [&](const char* name, long v) {
+    names.insert(name);
+    values.insert(v);
+  });
+  // A counter added to PlannerStats but not to for_each_counter fails here.
+  EXPECT_EQ(sizeof(PlannerStats), sizeof(long) * names.size());
+  EXPECT_EQ(values.size(), names.size());
+  EXPECT_EQ(*values.begin(), 1000);
+}
+
+TEST(PlannerStats, NamesCarryTheirValues) {
+  using V = simd::Default;
+  auto space = std::make_unique<FunctionSpace<V>>(
+      std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2},
+      [](const V* q) { return simd::abs(q[2]) > V(0.05f) || q[0] > V(0.9f); },
+      [](const double* q) { return std::abs(q[2]) > 0.05 || q[0] > 0.9; });
+  test::constrain_to_unit_sphere(*space);
+  PlannerSettings st;
+  st.seed = 3;
+  Planner<V> p(std::move(space), st);
+  const PlanResult r = p.plan({0, 0.6, 0.8}, {0, -0.6, -0.8});  // across the wall, through the gap near x = 1
+  ASSERT_TRUE(r.solved()) << r.reason;
+  long extends = -1, validity = -1, edges = -1;
+  for_each_counter(r.stats, [&](const char* name, long v) {
+    if (std::string(name) == "extends") extends = v;
+    if (std::string(name) == "validity_batches") validity = v;
+    if (std::string(name) == "edges") edges = v;
+  });
+  EXPECT_EQ(extends, r.stats.extends);
+  EXPECT_EQ(validity, r.stats.validity_batches);
+  EXPECT_EQ(edges, r.stats.edges);
+  EXPECT_GT(r.stats.extends, 0);
+}

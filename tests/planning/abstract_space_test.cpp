@@ -44,16 +44,6 @@ std::unique_ptr<Space<V>> balls_space() {
   return std::make_unique<FunctionSpace<V>>(std::vector<double>{0, 0, 0}, std::vector<double>{1, 1, 1}, batch, point);
 }
 
-// Unit sphere |x| = 1 with an equatorial wall (|z| < 0.1) open only where x > 0.8.
-template <class V>
-std::unique_ptr<Space<V>> sphere_space() {
-  auto batch = [](const V* q) { return !((simd::abs(q[2]) < V(0.1f)) && (q[0] < V(0.8f))); };
-  auto point = [](const double* q) { return !(std::abs(q[2]) < 0.1 && q[0] < 0.8); };
-  auto s = std::make_unique<FunctionSpace<V>>(std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2}, batch, point);
-  test::constrain_to_unit_sphere(*s);
-  return s;
-}
-
 // Independent checks of an unconstrained path: every segment sampled finely against the point function
 // (obstacles shrunk by half the resolution: a straight gap checked at both ends can clip a convex
 // obstacle by at most that much).
@@ -148,7 +138,7 @@ TYPED_TEST(Abstract, SphereManifoldThroughTheGap) {
     s.partial_extend = variant == 4;  // edges that hit the wall keep their valid prefix
     s.edge_attempts = variant == 4 ? 4 : 1;
     s.seed = 11 + variant;
-    Planner<V> p(sphere_space<V>(), s);
+    Planner<V> p(test::walled_unit_sphere<V>(), s);
     const std::vector<double> a{0, 0, 1}, b{0, 0, -1};
     const PlanResult r = p.plan(a, b);
     ASSERT_TRUE(r.solved()) << "variant " << variant << ": " << r.reason;
@@ -167,7 +157,7 @@ TYPED_TEST(Abstract, SphereManifoldThroughTheGap) {
       EXPECT_LE(worst, 1.01e-4) << "variant " << variant;
       EXPECT_LE(gap, s.resolution * (1 + 1e-6)) << "variant " << variant;
       EXPECT_TRUE(through_gap);
-      auto space = sphere_space<V>();
+      auto space = test::walled_unit_sphere<V>();
       const PathCheck c = check_path(*space, *path, s.resolution, true, &a, &b);
       EXPECT_TRUE(c.ok) << c.message;
     }
@@ -187,7 +177,7 @@ TYPED_TEST(Abstract, DeterministicPerSeedAndAcrossThreads) {
   std::vector<PlanResult> single(kRuns), threaded(kRuns);
   for (int i = 0; i < kRuns; ++i) {
     s.seed = 100 + i;
-    single[i] = Planner<V>(sphere_space<V>(), s).plan(a, b);
+    single[i] = Planner<V>(test::walled_unit_sphere<V>(), s).plan(a, b);
     ASSERT_TRUE(single[i].solved());
   }
   std::vector<std::thread> th;
@@ -195,7 +185,7 @@ TYPED_TEST(Abstract, DeterministicPerSeedAndAcrossThreads) {
     th.emplace_back([&, i] {
       PlannerSettings si = s;
       si.seed = 100 + i;
-      threaded[i] = Planner<V>(sphere_space<V>(), si).plan(a, b);
+      threaded[i] = Planner<V>(test::walled_unit_sphere<V>(), si).plan(a, b);
     });
   for (auto& t : th) t.join();
   for (int i = 0; i < kRuns; ++i) {
@@ -206,7 +196,7 @@ TYPED_TEST(Abstract, DeterministicPerSeedAndAcrossThreads) {
   EXPECT_NE(single[0].path, single[1].path);
   // The same planner instance replans identically.
   s.seed = 100;
-  Planner<V> p(sphere_space<V>(), s);
+  Planner<V> p(test::walled_unit_sphere<V>(), s);
   EXPECT_EQ(p.plan(a, b).path, single[0].path);
   EXPECT_EQ(p.plan(a, b).path, single[0].path);
 }
@@ -233,7 +223,7 @@ TYPED_TEST(Abstract, UnsolvableAndInvalidEndpoints) {
   r = Planner<V>(make(), s).plan({0.1, 0.5}, {1.5, 0.5});
   EXPECT_EQ(r.status, Status::GoalInvalid);
   EXPECT_NE(r.reason.find("bounds"), std::string::npos);
-  r = Planner<V>(sphere_space<V>(), s).plan({0, 0, 1.2}, {0, 0, -1});
+  r = Planner<V>(test::walled_unit_sphere<V>(), s).plan({0, 0, 1.2}, {0, 0, -1});
   EXPECT_EQ(r.status, Status::StartInvalid);
   EXPECT_NE(r.reason.find("residual"), std::string::npos);
   EXPECT_THROW(Planner<V>(make(), s).plan({0.1}, {0.9, 0.5}), Error);
@@ -265,7 +255,7 @@ TEST(PlannerSettings, ContradictoryOrOutOfRange) {
 }
 
 TEST(CheckPath, ReportsTheFirstViolation) {
-  auto space = sphere_space<float>();
+  auto space = test::walled_unit_sphere<float>();
   std::vector<std::vector<double>> path{{0, 0, 1}, {0, 0.04, std::sqrt(1 - 0.0016)}, {0, 0.2, std::sqrt(1 - 0.04)}};
   PathCheck c = check_path(*space, path, 0.05, true);
   EXPECT_FALSE(c.ok);

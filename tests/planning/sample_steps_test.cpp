@@ -36,15 +36,6 @@ std::unique_ptr<Space<V>> free_box() {
 }
 
 template <class V>
-std::unique_ptr<Space<V>> walled_sphere() {
-  auto batch = [](const V* q) { return !((simd::abs(q[2]) < V(0.1f)) && (q[0] < V(0.8f))); };
-  auto point = [](const double* q) { return !(std::abs(q[2]) < 0.1 && q[0] < 0.8); };
-  auto s = std::make_unique<FunctionSpace<V>>(std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2}, batch, point);
-  test::constrain_to_unit_sphere(*s);
-  return s;
-}
-
-template <class V>
 class SampleSteps : public ::testing::Test {};
 using LaneTypes = ::testing::Types<float, simd::Default>;
 TYPED_TEST_SUITE(SampleSteps, LaneTypes);
@@ -94,12 +85,12 @@ TYPED_TEST(SampleSteps, SpherePathsValid) {
     s.resolution = 0.05;
     s.seed = seed;
     s.sample_steps = 2;
-    Planner<TypeParam> planner(walled_sphere<TypeParam>(), s);
+    Planner<TypeParam> planner(test::walled_unit_sphere<TypeParam>(), s);
     const std::vector<double> a{0, 0.6, 0.8}, b{0, 0.6, -0.8};
     const PlanResult r = planner.plan(a, b);
     ASSERT_TRUE(r.solved()) << r.reason;
     extra += r.stats.sample_extra_steps > 0;
-    auto check = walled_sphere<TypeParam>();
+    auto check = test::walled_unit_sphere<TypeParam>();
     for (const auto* path : {&r.path, &r.simplified}) {
       const PathCheck c = check_path(*check, *path, s.resolution, true, &a, &b);
       EXPECT_TRUE(c.ok) << "seed " << seed << ": " << c.message;

@@ -230,8 +230,7 @@ TEST(Robot, SegmentBoundsContainTheirLinks) {
   std::vector<double> r;
   double tightest = 1e9;
   for (int t = 0; t < 2000; ++t) {
-    std::vector<double> q;
-    for (const Dof& j : m->dofs) q.push_back(std::uniform_real_distribution<double>(j.lower, j.upper)(rng));
+    const std::vector<double> q = random_configuration(*m, rng);
     cm.world_spheres(q, c, r);
     for (const auto& L : R.links) {
       if (L.bound_a < 0) continue;
@@ -275,8 +274,7 @@ TEST(Robot, CullBoxesContainWhatTheyCull) {
   std::vector<double> r;
   double tightest = 1e9;
   for (int t = 0; t < 2000; ++t) {
-    std::vector<double> q;
-    for (const Dof& j : m->dofs) q.push_back(std::uniform_real_distribution<double>(j.lower, j.upper)(rng));
+    const std::vector<double> q = random_configuration(*m, rng);
     cm.world_spheres(q, c, r);
     forward_kinematics(*m, q.data(), d);
     for (const auto& L : R.links) {

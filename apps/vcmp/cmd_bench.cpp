@@ -404,12 +404,19 @@ int run(const BenchOptions& o) {
   const bool tty = isatty(STDERR_FILENO);
   std::map<std::string, int> solved;
   auto worker = [&] {
+    // A problem is immutable: the runs of one problem (planners, --seeds) share one load.
+    const Item* loaded = nullptr;
+    std::shared_ptr<const Problem> p;
     for (std::size_t k = next++; k < jobs.size(); k = next++) {
       const Item& it = items[jobs[k].first];
       const std::string& planner = jobs[k].second;
       json r;
       try {
-        const auto p = load_item(it);
+        if (!loaded || loaded->index != it.index || loaded->task != it.task) {
+          loaded = nullptr;
+          p = load_item(it);
+          loaded = &it;
+        }
         r = run_one(planner, *p, o, spec, it.index, it.seed);
       } catch (const Error& e) {  // start or goal invalid for this robot model: attempted, unsolved
         r = {{"planner", planner}, {"index", it.index},    {"obstacles", nullptr},

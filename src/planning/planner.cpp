@@ -170,6 +170,21 @@ Planner<V>::Planner(std::unique_ptr<Space<V>> space, PlannerSettings settings) :
   scratch_.resize(static_cast<std::size_t>(dof_) * W);
   lo_.resize(dof_), hi_.resize(dof_);
   for (int j = 0; j < dof_; ++j) lo_[j] = inward(space_->lower(j), false), hi_[j] = inward(space_->upper(j), true);
+  // Room for a typical plan, so that a planner made for one query does not grow its vectors a step
+  // at a time during it (on the Panda suites that was about 300 allocations per plan).
+  const std::size_t d = static_cast<std::size_t>(dof_);
+  for (Tree& t : trees_) {
+    t.q.reserve(kReservedNodes * d);
+    t.soa.reserve(kReservedNodes * d);
+    t.parent.reserve(kReservedNodes);
+    t.edge_begin.reserve(kReservedNodes);
+    t.edge_end.reserve(kReservedNodes);
+    t.radius.reserve(kReservedNodes);
+    t.edge.reserve(kReservedNodes * 16 * d);
+  }
+  for (auto* v : {&pts_, &dense_}) v->reserve(kReservedPoints * d);
+  for (auto* v : {&order_, &next_order_, &gaps_}) v->reserve(kReservedPoints);
+  glen_.reserve(kReservedPoints);
 }
 
 template <class V>

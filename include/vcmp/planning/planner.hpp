@@ -202,6 +202,7 @@ class Planner {
   float dist(const float* a, const float* b) const;
   std::vector<float> simplify(std::vector<float> path);
 
+  static constexpr std::size_t kReservedNodes = 128, kReservedPoints = 256;  // initial capacity per tree, per edge
   std::unique_ptr<Space<V>> space_;
   PlannerSettings s_;
   int dof_ = 0;

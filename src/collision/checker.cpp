@@ -281,8 +281,8 @@ float round_up(double v) {
 // below (a revolute joint moves a point by at most its distance from the joint's origin times the
 // angle, a prismatic one by the displacement). A pair is dropped only if every box is proven clear.
 
-constexpr int kReachDims = 3;          // more joints between two links: keep every pair
-constexpr int kReachBoxes = 300;       // boxes per query before giving up (keep the pair)
+constexpr int kReachDims = 4;          // more joints between two links: keep every pair
+constexpr int kReachBoxes = 3000;      // boxes per query before giving up (keep the pair)
 constexpr double kReachMargin = 1e-3;  // m, beyond the radii: float rounding never matters
 
 struct PathJoint {
@@ -350,16 +350,28 @@ Vec3d move_point(const std::vector<PathJoint>& path, const double* v, Vec3d p) {
   return p;
 }
 
-// Per joint of the path: how far a unit change of its value can move the point (bound).
-void levers(const std::vector<PathJoint>& path, const Vec3d& p, double* out) {
-  double reach = std::sqrt(dot(p, p));
+// As move_point at the joint values v, and how far the point can move while each joint value k
+// stays within hw[k] of v[k]: w[k] bounds joint k's share, the return value's `slack` their sum.
+// Joint k moves the point by at most its value change times the point's distance from the joint's
+// axis (revolute; the arc bounds the chord) or the change itself (prismatic). That distance is
+// taken at v, in the joint's frame, plus how far the joints below it can move the point there.
+Vec3d move_point_slack(const std::vector<PathJoint>& path, const double* v, const double* hw, Vec3d p, double& slack, double* w) {
+  slack = 0;
   for (int k = static_cast<int>(path.size()) - 1; k >= 0; --k) {
     const PathJoint& j = path[k];
-    out[k] = j.type == JointType::Revolute ? reach : j.type == JointType::Prismatic ? 1.0 : 0.0;
-    if (j.type == JointType::Prismatic) reach += std::max(std::abs(j.lo), std::abs(j.hi));
-    const Vec3d o = translation(*j.origin);
-    reach += std::sqrt(dot(o, o));
+    w[k] = 0;
+    if (j.type == JointType::Revolute) {
+      w[k] = (std::sqrt(p.x * p.x + p.y * p.y) + slack) * hw[k];
+      const double c = std::cos(v[k]), s = std::sin(v[k]);
+      p = {c * p.x - s * p.y, s * p.x + c * p.y, p.z};
+    } else if (j.type == JointType::Prismatic) {
+      w[k] = hw[k];
+      p.z += v[k];
+    }
+    slack += w[k];
+    p = apply(*j.origin, p);
   }
+  return p;
 }
 
 // True unless the points pa (body of path a) and pb can provably never come within `reach`.
@@ -371,9 +383,7 @@ bool may_reach(const Reach& r, const Vec3d& pa, const Vec3d& pb, double reach) {
   struct Box {
     std::array<double, kMax> lo, hi;
   };
-  std::array<double, kMax> lever{}, mid{};
-  levers(r.a, pa, lever.data());
-  levers(r.b, pb, lever.data() + na);
+  std::array<double, kMax> half{}, share{}, mid{};
   std::vector<Box> stack(1);
   for (int k = 0; k < n; ++k) {
     const PathJoint& j = k < na ? r.a[k] : r.b[k - na];
@@ -384,15 +394,17 @@ bool may_reach(const Reach& r, const Vec3d& pa, const Vec3d& pb, double reach) {
     if (boxes == kReachBoxes) return true;
     const Box box = stack.back();
     stack.pop_back();
-    double slack = 0, widest = -1;
-    int split = 0;
     for (int k = 0; k < n; ++k) {
       mid[k] = 0.5 * (box.lo[k] + box.hi[k]);
-      const double w = lever[k] * 0.5 * (box.hi[k] - box.lo[k]);
-      slack += w;
-      if (w > widest) widest = w, split = k;
+      half[k] = 0.5 * (box.hi[k] - box.lo[k]);
     }
-    const Vec3d d = move_point(r.a, mid.data(), pa) - move_point(r.b, mid.data() + na, pb);
+    double slack_a = 0, slack_b = 0;
+    const Vec3d d = move_point_slack(r.a, mid.data(), half.data(), pa, slack_a, share.data()) -
+                    move_point_slack(r.b, mid.data() + na, half.data() + na, pb, slack_b, share.data() + na);
+    const double slack = slack_a + slack_b;
+    int split = 0;
+    for (int k = 1; k < n; ++k)
+      if (share[k] > share[split]) split = k;
     const double dist = std::sqrt(dot(d, d));
     if (dist <= reach) return true;
     if (dist - slack > reach) continue;
@@ -708,6 +720,8 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
       R.r.push_back(static_cast<float>(r + kFloatMargin));
     }
     l.end = static_cast<int>(R.x.size());
+    l.axes = 0;
+    for (int i = l.begin; i < l.end; ++i) l.axes |= (R.x[i] != 0.0f ? 1 : 0) | (R.y[i] != 0.0f ? 2 : 0) | (R.z[i] != 0.0f ? 4 : 0);
     Vec3d bc;
     double br;
     bounding_sphere(body_spheres, bc, br);
@@ -763,6 +777,53 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
 template <class V>
 inline Vec3<V> place(const Transform<V>& t, float x, float y, float z) {
   return apply(t, Vec3<V>{V(x), V(y), V(z)});
+}
+
+// World centres of spheres [begin, end) placed by pose t with only the body-frame coordinates in
+// Axes (bit k: coordinate k; the others are 0 for every sphere), in apply()'s order: the same
+// numbers as place() (an FMA adding r * 0 returns its addend). A pen's spheres on its axis take
+// 3 FMAs each instead of 9.
+template <int Axes, class V>
+inline void place_run(const PackedRobot& R, int begin, int end, const Transform<V>& t, V* sx, V* sy, V* sz) {
+  for (int i = begin; i < end; ++i) {
+    V px = t.p[0], py = t.p[1], pz = t.p[2];
+    if constexpr ((Axes & 4) != 0) {
+      const V c(R.z[i]);
+      px = simd::fma(t.r[2], c, px), py = simd::fma(t.r[5], c, py), pz = simd::fma(t.r[8], c, pz);
+    }
+    if constexpr ((Axes & 2) != 0) {
+      const V c(R.y[i]);
+      px = simd::fma(t.r[1], c, px), py = simd::fma(t.r[4], c, py), pz = simd::fma(t.r[7], c, pz);
+    }
+    if constexpr ((Axes & 1) != 0) {
+      const V c(R.x[i]);
+      px = simd::fma(t.r[0], c, px), py = simd::fma(t.r[3], c, py), pz = simd::fma(t.r[6], c, pz);
+    }
+    sx[i] = px, sy[i] = py, sz[i] = pz;
+  }
+}
+
+// An attachment's sphere centres (world) from its body's pose.
+template <class V>
+inline void place_attachment(const PackedRobot& R, const PackedLink& L, const Transform<V>& t, V* sx, V* sy, V* sz) {
+  switch (L.axes) {
+    case 0:
+      return place_run<0>(R, L.begin, L.end, t, sx, sy, sz);
+    case 1:
+      return place_run<1>(R, L.begin, L.end, t, sx, sy, sz);
+    case 2:
+      return place_run<2>(R, L.begin, L.end, t, sx, sy, sz);
+    case 3:
+      return place_run<3>(R, L.begin, L.end, t, sx, sy, sz);
+    case 4:
+      return place_run<4>(R, L.begin, L.end, t, sx, sy, sz);
+    case 5:
+      return place_run<5>(R, L.begin, L.end, t, sx, sy, sz);
+    case 6:
+      return place_run<6>(R, L.begin, L.end, t, sx, sy, sz);
+    default:
+      return place_run<7>(R, L.begin, L.end, t, sx, sy, sz);
+  }
 }
 
 std::string fmt(double v) {
@@ -851,13 +912,7 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
   for (int l = 0; l < nl; ++l) {
     const PackedLink& L = R.links[l];
     const Transform<V>& t = s.kin.body_pose[L.body];
-    if (L.attachment)
-      for (int i = L.begin; i < L.end; ++i) {
-        const Vec3<V> p = place(t, R.x[i], R.y[i], R.z[i]);
-        s.kin.sx[i] = p.x;
-        s.kin.sy[i] = p.y;
-        s.kin.sz[i] = p.z;
-      }
+    if (L.attachment) place_attachment(R, L, t, s.kin.sx.data(), s.kin.sy.data(), s.kin.sz.data());
     if (L.bound_a >= 0) {  // on the segment between two of its spheres
       const int a = L.bound_a, b = L.bound_b;
       const V w(L.bound_w);

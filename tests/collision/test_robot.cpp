@@ -2,6 +2,7 @@
 // attachments, joint limits and motion validation, at every lane width.
 #include <fstream>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
@@ -624,6 +625,101 @@ TEST(Robot, DroppedSpherePairsNeverTouch) {
   std::cout << "[ pruning ] " << dropped.size() << " dropped sphere pairs, " << kept.size() << " kept; closest dropped gap " << closest
             << " m\n";
   EXPECT_GT(closest, 0.0);
+}
+
+// Links whose relative pose depends on joints 6 and 7 alone (panda_link5 against panda_link7, the
+// hand and the pen on it): on a grid over both joints' ranges (limits included) no sphere pair the
+// reach analysis dropped comes within touching distance, and the analysis (its per-box bound on how
+// far the joints move a point) is tight enough to drop most of link5 / link7's pairs, which come
+// within millimetres of each other at joint 6's lower limit.
+TEST(Robot, TwoJointPairsDroppedOnlyIfApartOnAGrid) {
+  const auto model = panda();
+  const Attachment att = pen();
+  const CollisionModel cm(model, std::make_shared<const Environment>(), {att});
+  const auto& R = cm.packed_robot();
+  const std::set<std::pair<int, int>> kept = kept_sphere_pairs(R);
+  auto link = [&](const std::string& name) {
+    for (std::size_t l = 0; l < R.links.size(); ++l)
+      if (R.links[l].name == name) return static_cast<int>(l);
+    return -1;
+  };
+  const int l5 = link("panda_link5");
+  ASSERT_GE(l5, 0);
+  std::vector<std::pair<int, int>> dropped;
+  int kept_l5_l7 = 0, all_l5_l7 = 0;
+  for (const char* other : {"panda_link7", "panda_hand", "pen"}) {
+    const int b = link(other);
+    ASSERT_GE(b, 0) << other;
+    for (int i = R.links[l5].begin; i < R.links[l5].end; ++i)
+      for (int j = R.links[b].begin; j < R.links[b].end; ++j) {
+        const bool k = kept.count({std::min(i, j), std::max(i, j)}) > 0;
+        if (!k) dropped.emplace_back(i, j);
+        if (std::string(other) == "panda_link7") kept_l5_l7 += k, ++all_l5_l7;
+      }
+  }
+  EXPECT_EQ(all_l5_l7, 60);
+  EXPECT_LE(kept_l5_l7, 6);  // 14 with the earlier global bound (a joint's lever from the link origin)
+  const Dof &j6 = model->dofs[5], &j7 = model->dofs[6];
+  std::vector<double> q(model->dof_count(), 0.0);
+  for (int j = 7; j < model->dof_count(); ++j) q[j] = 0.5 * (model->dofs[j].lower + model->dofs[j].upper);  // fingers
+  double closest = 1e9;
+  constexpr int kSteps = 240;
+  for (int a = 0; a <= kSteps; ++a)
+    for (int c = 0; c <= kSteps; ++c) {
+      q[5] = j6.lower + (j6.upper - j6.lower) * a / kSteps;
+      q[6] = j7.lower + (j7.upper - j7.lower) * c / kSteps;
+      int rc = 0;
+      const auto spheres = world_spheres(*model, q, &att, &rc);
+      for (const auto& [i, j] : dropped) {
+        const Vec3d d = spheres[i].c - spheres[j].c;
+        closest = std::min(closest, std::sqrt(dot(d, d)) - spheres[i].r - spheres[j].r);
+      }
+    }
+  std::cout << "[ pruning ] joints 6-7: " << dropped.size() << " dropped sphere pairs, link5 / link7 keeps " << kept_l5_l7 << " of "
+            << all_l5_l7 << "; closest dropped gap on the grid " << closest << " m\n";
+  EXPECT_GT(closest, 0.0);
+}
+
+// Attachment spheres are placed with only the body-frame coordinates some sphere of the attachment
+// uses (the pen: z only): the centres equal the full placement (apply) bit for bit, on every lane.
+TYPED_TEST(Robot, AttachmentCentresEqualTheFullPlacement) {
+  using V = TypeParam;
+  constexpr int W = simd::width<V>;
+  const auto model = panda();
+  Attachment tilted;  // spheres off the axis: every term
+  tilted.name = "tilted";
+  tilted.frame = "panda_link4";
+  tilted.offset.p = {0.01, -0.02, 0.03};
+  tilted.spheres = {{{0.05, 0.0, 0.0}, 0.01}, {{0.0, 0.04, 0.01}, 0.02}};
+  Attachment flat;  // x and y only in the frame of panda_link7's body
+  flat.name = "flat";
+  flat.frame = "panda_link7";
+  flat.spheres = {{{0.1, 0.0, 0.0}, 0.01}, {{0.0, -0.1, 0.0}, 0.01}, {{0.07, 0.07, 0.0}, 0.01}};
+  const CollisionModel cm(model, std::make_shared<const Environment>(), {pen(), tilted, flat}, false);
+  const auto& R = cm.packed_robot();
+  std::map<std::string, int> axes;
+  for (const auto& L : R.links)
+    if (L.attachment) axes[L.name] = L.axes;
+  EXPECT_EQ(axes["pen"], 4);
+  EXPECT_EQ(axes["tilted"], 7);
+  EXPECT_EQ(axes["flat"], 3);
+  CollisionScratch<V> s(cm);
+  std::mt19937 rng(23 + W);
+  for (int batch = 0; batch < 8; ++batch) {
+    std::vector<std::vector<double>> qs;
+    for (int i = 0; i < W; ++i) qs.push_back(random_configuration(*model, rng));
+    const auto q = pack_lanes<V>(qs);
+    cm.valid(q.data(), s);
+    for (const auto& L : R.links) {
+      if (!L.attachment) continue;
+      for (int i = L.begin; i < L.end; ++i) {
+        const Vec3<V> c = apply(s.kin.body_pose[L.body], Vec3<V>{V(R.x[i]), V(R.y[i]), V(R.z[i])});
+        EXPECT_EQ(simd::bits<V>(c.x == s.kin.sx[i]), simd::bits<V>(simd::mask_true<V>())) << L.name << " sphere " << i;
+        EXPECT_EQ(simd::bits<V>(c.y == s.kin.sy[i]), simd::bits<V>(simd::mask_true<V>())) << L.name << " sphere " << i;
+        EXPECT_EQ(simd::bits<V>(c.z == s.kin.sz[i]), simd::bits<V>(simd::mask_true<V>())) << L.name << " sphere " << i;
+      }
+    }
+  }
 }
 
 // The reach analysis is memoised process-wide by everything it reads: another load of the same

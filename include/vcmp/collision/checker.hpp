@@ -80,6 +80,9 @@ struct PackedLink {
   // sphere bound_b), in any frame (found from the spheres' world centres).
   int bound_a = -1, bound_b = -1;
   float bound_w = 0;
+  // Bit k: some sphere has a non-zero body-frame coordinate k (attachments are placed with only
+  // those terms).
+  int axes = 7;
 };
 struct Group {  // a few spheres of one link (nearby along the link) with their bounding sphere
   float c[3], radius;

@@ -884,5 +884,138 @@ TEST(Projection, ComRowsEqualComJacobian) {
   testing::for_each_lane_width([](auto lanes) { com_rows_equal_com_jacobian<typename decltype(lanes)::type>(); });
 }
 
+// ProjectionSettings::centre_width (narrow rows stepped toward their middle) and chord_steps (later
+// steps reuse the first full step's Jacobian and factor) change the steps, not what a converged
+// lane is: every converged lane holds the constraint per the double-precision reference, inside
+// the joint limits, about as many lanes converge as with the plain steps. Seeds near each set's
+// manifold (radius 0.02, as the planner's edge points) and far (0.3, 1.0: the stale Jacobian must
+// be refreshed). The counts show the options at work: on the held orientation (five rows 2e-4
+// wide) the centre steps need fewer cycles, on sets with at most one such row they are the plain
+// steps; chord steps replace some Jacobian evaluations; with
+// chord_steps = 1000 the far seeds still get new Jacobians (the decrease rule).
+struct StepCounts {
+  int total = 0, converged = 0, bad = 0, outside = 0, iterations = 0, jacobians = 0, reused = 0, calls = 0, calls_refreshed = 0;
+};
+
+template <class V>
+StepCounts count_steps(const ConstraintSet& set, const ProjectionSettings& st, const std::vector<std::vector<double>>& seeds) {
+  StepCounts o;
+  ProjectionScratch<V> s(set);
+  const int W = simd::width<V>;
+  const auto& lo = set.lower_limits();
+  const auto& hi = set.upper_limits();
+  for (std::size_t first = 0; first + W <= seeds.size(); first += W) {
+    auto q = testing::pack<V>(seeds, first);
+    const std::uint32_t ok = simd::bits<V>(project(set, st, q.data(), s));
+    ++o.calls;
+    o.iterations += s.iterations;
+    o.jacobians += s.jacobians;
+    o.reused += s.chord_reused;
+    if (s.chord_reused > 0 && s.jacobians > 1) ++o.calls_refreshed;
+    for (int i = 0; i < W; ++i) {
+      ++o.total;
+      const auto qi = testing::unpack(q, i);
+      for (std::size_t j = 0; j < qi.size(); ++j)
+        if (qi[j] < lo[j] - 1e-6 || qi[j] > hi[j] + 1e-6) ++o.outside;
+      if (!((ok >> i) & 1u)) continue;
+      ++o.converged;
+      if (max_violation(set, qi) > 1.01e-4) ++o.bad;
+    }
+  }
+  return o;
+}
+
+template <class V>
+void centre_and_chord_steps() {
+  auto sets = reduced_row_sets();                 // plane, held orientation, mixed bounds, maze-like, bimanual
+  sets.insert(sets.begin() + 4, problem(1).set);  // the line with zero-width rows (equalities)
+  ProjectionSettings plain;
+  plain.tolerance = 1e-4;
+  plain.max_iterations = 51;
+  plain.damping = 1e-6;
+  plain.max_distance = 0;
+  ProjectionSettings centre = plain, chord = plain, both = plain, stale = plain;
+  centre.centre_width = both.centre_width = 0.01;
+  chord.chord_steps = both.chord_steps = 3;
+  stale.chord_steps = 1000;
+  const ProjectionSettings* variants[5] = {&plain, &centre, &chord, &both, &stale};
+  int reused = 0, fewer_jacobians = 0, refreshed_far = 0;
+  for (std::size_t w = 0; w < sets.size(); ++w) {
+    const ConstraintSet& set = *sets[w];
+    const bool bimanual = w + 1 == sets.size();
+    const auto& from = bimanual ? problem(2) : w == 4 ? problem(1) : problem(0);
+    // Points of this set's manifold: the reference projection of the source problem's points.
+    std::vector<std::vector<double>> points;
+    ProjectionSettings ref = plain;
+    ref.tolerance = 1e-6;
+    for (auto q : from.manifold)
+      if (project_reference(set, ref, q)) points.push_back(q);
+    ASSERT_GE(points.size(), 2u) << "set " << w;
+    for (double radius : {0.02, 0.3, 1.0}) {
+      std::mt19937 rng(700 + static_cast<unsigned>(w) + static_cast<unsigned>(radius * 100));
+      std::uniform_real_distribution<double> u(-radius, radius);
+      std::vector<std::vector<double>> seeds;
+      for (int i = 0; i < 96; ++i) {
+        auto q = points[i % points.size()];
+        for (std::size_t j = 0; j < q.size(); ++j) q[j] = std::clamp(q[j] + u(rng), set.lower_limits()[j], set.upper_limits()[j]);
+        seeds.push_back(q);
+      }
+      StepCounts c[5];
+      for (int v = 0; v < 5; ++v) {
+        c[v] = count_steps<V>(set, *variants[v], seeds);
+        const std::string what = "set " + std::to_string(w) + " radius " + std::to_string(radius) + " variant " + std::to_string(v);
+        EXPECT_EQ(c[v].bad, 0) << what;
+        EXPECT_EQ(c[v].outside, 0) << what;
+        EXPECT_GE(c[v].converged, (radius < 0.5 ? 0.97 : 0.85) * c[0].converged - 1) << what;
+        if (v == 0) EXPECT_EQ(c[v].reused, 0) << what;
+      }
+      if (simd::width<V> == simd::width<simd::Default>)
+        std::printf(
+            "set %zu radius %.2f: converged / cycles / Jacobians / reused, plain %d/%d/%d/%d centre %d/%d/%d/%d chord %d/%d/%d/%d both "
+            "%d/%d/%d/%d stale %d/%d/%d/%d\n",
+            w, radius, c[0].converged, c[0].iterations, c[0].jacobians, c[0].reused, c[1].converged, c[1].iterations, c[1].jacobians,
+            c[1].reused, c[2].converged, c[2].iterations, c[2].jacobians, c[2].reused, c[3].converged, c[3].iterations, c[3].jacobians,
+            c[3].reused, c[4].converged, c[4].iterations, c[4].jacobians, c[4].reused);
+      if (radius < 0.05) EXPECT_GE(c[0].converged, c[0].total * 0.95) << "set " << w;
+      // The centre steps only act on rows narrower than 0.01 that are not equalities: the held
+      // orientation's five rows.
+      if (w == 1 && radius < 0.05) EXPECT_LT(c[1].iterations, 0.85 * c[0].iterations) << c[1].iterations << " vs " << c[0].iterations;
+      if (w != 1 && w != 5) {  // at most one row narrower than 0.01 but not an equality: the plain steps
+        EXPECT_EQ(c[1].iterations, c[0].iterations);
+        EXPECT_EQ(c[1].converged, c[0].converged);
+      }
+      if (radius < 0.05) {  // near the manifold a reused factor costs no extra cycles here
+        // (but the bimanual pose's hinged rows refuse most reuse and cost a few: 41 -> 45 cycles)
+        if (!bimanual) EXPECT_LE(c[2].iterations, c[0].iterations + c[0].calls / 2) << "set " << w;
+        EXPECT_LE(c[3].iterations, c[1].iterations + c[0].calls / 2) << "set " << w;
+        if (w == 0 || w == 4) EXPECT_LT(c[2].jacobians, c[0].jacobians) << "set " << w;
+      }
+      reused += c[2].reused + c[3].reused;
+      fewer_jacobians += c[2].jacobians < c[0].jacobians;
+      if (radius > 0.5) refreshed_far += c[4].calls_refreshed;
+    }
+  }
+  EXPECT_GT(reused, 0);
+  EXPECT_GT(fewer_jacobians, 0);
+  EXPECT_GT(refreshed_far, 0);
+}
+TEST(Projection, CentreAndChordStepsConverge) {
+  centre_and_chord_steps<double>();
+  testing::for_each_lane_width([](auto lanes) { centre_and_chord_steps<typename decltype(lanes)::type>(); });
+}
+
+// Without the options the counters count the plain steps: one Jacobian per step, none reused.
+TEST(Projection, JacobianCountIsTheStepCount) {
+  const auto& p = problem(0);
+  ProjectionSettings st;
+  st.tolerance = 1e-4;
+  ProjectionScratch<simd::Default> s(*p.set);
+  auto q = testing::pack<simd::Default>(problems::seeds(p, simd::width<simd::Default>, 0.3, 91), 0);
+  project(*p.set, st, q.data(), s);
+  EXPECT_EQ(s.chord_reused, 0);
+  EXPECT_GE(s.jacobians, s.iterations - 1);  // one constraint: a step in every cycle but the last
+  EXPECT_LE(s.jacobians, s.iterations);
+}
+
 }  // namespace
 }  // namespace vcmp

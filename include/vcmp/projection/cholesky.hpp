@@ -6,10 +6,11 @@
 
 namespace vcmp {
 
-/// Solves A x = b in place (b becomes x). A is row-major n x n (lower triangle read and overwritten).
-/// Pivots are floored at `tiny` so a singular lane gives a finite (meaningless) answer, never a NaN.
+/// Factors A = L L^T in place (A row-major n x n, lower triangle read and overwritten; the diagonal
+/// holds 1 / L_jj). Pivots are floored at `tiny` so a singular lane gives a finite (meaningless)
+/// answer, never a NaN.
 template <int N, class V>
-void cholesky_solve(V* A, V* b, int n_runtime = N) {
+void cholesky_factor(V* A, int n_runtime = N) {
   using S = simd::Scalar<V>;
   const int n = N > 0 ? N : n_runtime;
   const V tiny = V(S(1e-20));
@@ -24,6 +25,12 @@ void cholesky_solve(V* A, V* b, int n_runtime = N) {
       A[i * n + j] = s * inv;
     }
   }
+}
+
+/// Solves L L^T x = b in place (b becomes x) with the factor cholesky_factor left in A (unchanged).
+template <int N, class V>
+void cholesky_substitute(const V* A, V* b, int n_runtime = N) {
+  const int n = N > 0 ? N : n_runtime;
   for (int i = 0; i < n; ++i) {  // L y = b
     V s = b[i];
     for (int k = 0; k < i; ++k) s = simd::fnma(A[i * n + k], b[k], s);
@@ -34,6 +41,14 @@ void cholesky_solve(V* A, V* b, int n_runtime = N) {
     for (int k = i + 1; k < n; ++k) s = simd::fnma(A[k * n + i], b[k], s);
     b[i] = s * A[i * n + i];
   }
+}
+
+/// Solves A x = b in place (b becomes x). A is row-major n x n (lower triangle read and overwritten
+/// with the factor).
+template <int N, class V>
+void cholesky_solve(V* A, V* b, int n_runtime = N) {
+  cholesky_factor<N>(A, n_runtime);
+  cholesky_substitute<N>(A, b, n_runtime);
 }
 
 /// Dispatches common sizes to fixed-size solves, others to the run-time size.
@@ -60,6 +75,44 @@ void solve_spd(V* A, V* b, int n) {
 #undef VCMP_CHOL_CASE
     default:
       return cholesky_solve<0>(A, b, n);
+  }
+}
+
+/// solve_spd's second half: L L^T x = b with the factor of an earlier factor_spd(A, n).
+template <class V>
+void substitute_spd(const V* A, V* b, int n) {
+  switch (n) {
+#define VCMP_CHOL_CASE(k) \
+  case k:                 \
+    return cholesky_substitute<k>(A, b);
+    VCMP_CHOL_CASE(1)
+    VCMP_CHOL_CASE(2)
+    VCMP_CHOL_CASE(3)
+    VCMP_CHOL_CASE(4)
+    VCMP_CHOL_CASE(5)
+    VCMP_CHOL_CASE(6)
+#undef VCMP_CHOL_CASE
+    default:
+      return cholesky_substitute<0>(A, b, n);
+  }
+}
+
+/// solve_spd's first half: the factor of A in place.
+template <class V>
+void factor_spd(V* A, int n) {
+  switch (n) {
+#define VCMP_CHOL_CASE(k) \
+  case k:                 \
+    return cholesky_factor<k>(A);
+    VCMP_CHOL_CASE(1)
+    VCMP_CHOL_CASE(2)
+    VCMP_CHOL_CASE(3)
+    VCMP_CHOL_CASE(4)
+    VCMP_CHOL_CASE(5)
+    VCMP_CHOL_CASE(6)
+#undef VCMP_CHOL_CASE
+    default:
+      return cholesky_factor<0>(A, n);
   }
 }
 

@@ -269,9 +269,16 @@ void ConstraintSet::add_user_erased(const std::string& name, int rows, std::shar
 
 void evaluate_reference(const ConstraintSet& set, std::span<const double> q, std::vector<double>& value, std::vector<double>& residual,
                         std::vector<double>* jacobian) {
+  EvalScratch<double> s(set);
+  evaluate_reference(set, q, s, value, residual, jacobian);
+}
+
+void evaluate_reference(const ConstraintSet& set, std::span<const double> q, EvalScratch<double>& s, std::vector<double>& value,
+                        std::vector<double>& residual, std::vector<double>* jacobian) {
   if (static_cast<int>(q.size()) != set.dof())
     throw Error("constraint check: configuration has " + std::to_string(q.size()) + " values, expected " + std::to_string(set.dof()));
-  EvalScratch<double> s(set);
+  if (s.cache.size() != set.size() || s.kin.has_value() != (set.model() != nullptr))
+    throw Error("constraint check: the scratch was made for another constraint set");
   if (set.model()) forward_kinematics(*set.model(), q.data(), *s.kin);
   const int nd = set.dof();
   value.clear();
@@ -289,8 +296,13 @@ void evaluate_reference(const ConstraintSet& set, std::span<const double> q, std
 }
 
 std::vector<double> violations(const ConstraintSet& set, std::span<const double> q) {
+  EvalScratch<double> s(set);
+  return violations(set, q, s);
+}
+
+std::vector<double> violations(const ConstraintSet& set, std::span<const double> q, EvalScratch<double>& scratch) {
   std::vector<double> value, residual;
-  evaluate_reference(set, q, value, residual);
+  evaluate_reference(set, q, scratch, value, residual);
   std::vector<double> out;
   std::size_t k = 0;
   for (const auto& c : set.constraints()) {

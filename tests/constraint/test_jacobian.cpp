@@ -157,6 +157,30 @@ TEST(Jacobian, DigitStack) {
   EXPECT_GT(com_outside, 0);  // the CoM rows were exercised
 }
 
+// The checkers' reused double-precision scratch gives each configuration's own values (poses,
+// centre of mass and Jacobians are rebuilt per call, nothing carries over), and refuses a scratch
+// made for another set.
+TEST(Reference, ReusedScratchGivesFreshValues) {
+  std::mt19937 rng(9);
+  const auto m = digit();
+  ConstraintSet set(m);
+  problems::add_digit_constraints(set, true);
+  EvalScratch<double> scratch(set);
+  for (int t = 0; t < 20; ++t) {
+    const auto q = random_q(*m, rng);
+    std::vector<double> value, residual, jacobian, value1, residual1, jacobian1;
+    evaluate_reference(set, q, scratch, value, residual, &jacobian);
+    evaluate_reference(set, q, value1, residual1, &jacobian1);
+    EXPECT_EQ(value, value1) << "trial " << t;
+    EXPECT_EQ(residual, residual1) << "trial " << t;
+    EXPECT_EQ(jacobian, jacobian1) << "trial " << t;
+    EXPECT_EQ(violations(set, q, scratch), violations(set, q)) << "trial " << t;
+  }
+  ConstraintSet other(m);
+  other.add_task_space("toe", "left_toe_roll", Transformd::identity(), Transformd::identity(), {}, {});
+  EXPECT_THROW(violations(other, random_q(*m, rng), scratch), Error);
+}
+
 TEST(Jacobian, ComPolygonEdgeAndVertexRegions) {
   const auto m = digit();
   const auto q0 = problems::digit_configuration(*m, problems::tasks()["tasks"]["digit"]["named_configurations"]["standing"]["values"]);

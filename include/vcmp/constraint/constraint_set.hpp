@@ -17,6 +17,9 @@
 
 namespace vcmp {
 
+template <class V>
+struct EvalScratch;  // evaluate.hpp
+
 enum class ConstraintType {
   Pose,        // pose of frame (x offset) in a reference (world reference, or another frame x target)
   ComPolygon,  // centre-of-mass xy inside a convex polygon
@@ -166,5 +169,10 @@ double max_violation(const ConstraintSet& set, std::span<const double> q);
 /// Raw values f (all rows, in order) and the hinged residual e at q, double precision.
 void evaluate_reference(const ConstraintSet& set, std::span<const double> q, std::vector<double>& value, std::vector<double>& residual,
                         std::vector<double>* jacobian = nullptr);
+/// The same with caller-owned scratch made for `set` (EvalScratch<double>(set)), for checking many
+/// configurations: the same values, without building the scratch (and its kinematics) per call.
+void evaluate_reference(const ConstraintSet& set, std::span<const double> q, EvalScratch<double>& scratch, std::vector<double>& value,
+                        std::vector<double>& residual, std::vector<double>* jacobian = nullptr);
+std::vector<double> violations(const ConstraintSet& set, std::span<const double> q, EvalScratch<double>& scratch);
 
 }  // namespace vcmp

@@ -4,6 +4,7 @@
 // constraint (a single constraint) or one step on all rows stacked (several coupled constraints).
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <span>
 #include <string>
@@ -66,6 +67,7 @@ class RobotSpace final : public Space<V> {
       probe_settings_ = settings_;
       probe_settings_.tolerance = opt_.check_tolerance - 0.1 * opt_.tolerance;
       pscr_ = std::make_unique<ProjectionScratch<V>>(*cs_);
+      reference_ = std::make_unique<EvalScratch<double>>(*cs_);
       tangent_ = std::make_unique<TangentSpace>(*cs_, kTightWidth);
     }
   }
@@ -126,7 +128,7 @@ class RobotSpace final : public Space<V> {
   }
   std::string constraint_violation(const double* q) override {
     if (cs_) {
-      const auto v = violations(*cs_, std::span<const double>(q, dof()));
+      const auto v = violations(*cs_, std::span<const double>(q, dof()), *reference_);
       for (std::size_t i = 0; i < v.size(); ++i)
         if (!(v[i] <= opt_.check_tolerance))
           return "constraint '" + (*cs_)[i].name + "' violated by " + std::to_string(v[i]) + " (tolerance " +
@@ -138,7 +140,12 @@ class RobotSpace final : public Space<V> {
     if (auto r = cm_->explain(std::span<const double>(q, dof()))) return r->message;
     return {};
   }
-  double residual(const double* q) override { return cs_ ? max_violation(*cs_, std::span<const double>(q, dof())) : 0.0; }
+  double residual(const double* q) override {
+    if (!cs_) return 0.0;
+    double m = 0;
+    for (double v : violations(*cs_, std::span<const double>(q, dof()), *reference_)) m = std::max(m, v);
+    return m;
+  }
   std::unique_ptr<Space<V>> clone() const override { return std::make_unique<RobotSpace>(*this); }
 
  private:
@@ -150,6 +157,7 @@ class RobotSpace final : public Space<V> {
   std::unique_ptr<ProjectionScratch<V>> pscr_;
   std::vector<V> probe_;
   std::unique_ptr<TangentSpace> tangent_;
+  std::unique_ptr<EvalScratch<double>> reference_;  // the double-precision checks (violation, residual)
 };
 
 }  // namespace vcmp::planning

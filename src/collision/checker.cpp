@@ -1107,8 +1107,15 @@ bool CollisionModel::motion_valid(const float* a, const float* b, float resoluti
 // ---- scalar explanation --------------------------------------------------------------------
 
 void CollisionModel::world_spheres(std::span<const double> q, std::vector<Vec3d>& centres, std::vector<double>& radii) const {
-  model_->check_configuration(q);
   KinematicsData<double> d(*model_);
+  world_spheres(q, centres, radii, d);
+}
+
+void CollisionModel::world_spheres(std::span<const double> q, std::vector<Vec3d>& centres, std::vector<double>& radii,
+                                   KinematicsData<double>& d) const {
+  model_->check_configuration(q);
+  if (d.body_pose.size() != model_->bodies.size() || d.sx.size() != model_->spheres.size())
+    throw Error("collision check: the scratch was made for another robot");
   forward_kinematics(*model_, q.data(), d);
   const PackedRobot& R = *robot_;
   centres.clear();
@@ -1131,6 +1138,11 @@ void CollisionModel::world_spheres(std::span<const double> q, std::vector<Vec3d>
 }
 
 std::optional<CollisionReport> CollisionModel::explain(std::span<const double> q) const {
+  ExplainScratch s(*model_);
+  return explain(q, s);
+}
+
+std::optional<CollisionReport> CollisionModel::explain(std::span<const double> q, ExplainScratch& scratch) const {
   model_->check_configuration(q);
   for (int j = 0; j < model_->dof_count(); ++j) {
     const Dof& d = model_->dofs[j];
@@ -1146,9 +1158,9 @@ std::optional<CollisionReport> CollisionModel::explain(std::span<const double> q
                 fmt(d.upper) + "]";
     return r;
   }
-  std::vector<Vec3d> c;
-  std::vector<double> rad;
-  world_spheres(q, c, rad);
+  std::vector<Vec3d>& c = scratch.centres;
+  std::vector<double>& rad = scratch.radii;
+  world_spheres(q, c, rad, scratch.kin);
   const PackedRobot& R = *robot_;
   std::optional<CollisionReport> best;
   auto consider = [&](double clearance, auto&& fill) {

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 
+#include "vcmp/constraint/evaluate.hpp"
 #include "vcmp/robot/kinematics.hpp"
 
 namespace vcmp::whole_body {
@@ -92,11 +94,14 @@ QuasiStaticReport quasi_static_check(const Problem& p, const std::vector<std::ve
   QuasiStaticReport r;
   const Model& m = *p.model;
   KinematicsData<double> kd(m);
+  ExplainScratch explain(m);
+  std::optional<EvalScratch<double>> reference;
+  if (p.constraints) reference.emplace(*p.constraints);
   std::vector<double> q(m.dof_count());
   auto check = [&](const std::vector<double>& x) {
     const std::size_t i = r.points++;
     if (p.constraints) {
-      const auto v = violations(*p.constraints, x);
+      const auto v = violations(*p.constraints, x, *reference);
       forward_kinematics(m, x.data(), kd);
       for (std::size_t c = 0; c < p.constraints->size(); ++c) {
         const Constraint& k = (*p.constraints)[c];
@@ -122,7 +127,7 @@ QuasiStaticReport quasi_static_check(const Problem& p, const std::vector<std::ve
         }
       }
     }
-    if (auto hit = p.collision->explain(x)) worse(r.collision, -hit->clearance, i, hit->message);
+    if (auto hit = p.collision->explain(x, explain)) worse(r.collision, -hit->clearance, i, hit->message);
   };
   for (std::size_t w = 0; w < path.size(); ++w) {
     if (path[w].size() != q.size())

@@ -68,6 +68,31 @@ TEST(Scene, MazeSceneAndProblemsAreValid) {
   EXPECT_GT(hits, 20);
 }
 
+// explain() with a reused scratch reports what a fresh call reports, configuration after
+// configuration (valid ones in between), and refuses a scratch made for another robot.
+TEST(Scene, ExplainWithReusedScratch) {
+  const std::string f = shared_dir() + "/benchmarks/mcvamp/maze_scene.json";
+  const auto m = panda();
+  const CollisionModel cm(m, std::make_shared<const Environment>(load_scene_file(f)), load_scene_attachments(f, *m));
+  ExplainScratch scratch(*m);
+  std::mt19937 rng(21);
+  int reports = 0;
+  for (int t = 0; t < 300; ++t) {
+    const auto q = random_configuration(*m, rng);
+    const auto fresh = cm.explain(q), reused = cm.explain(q, scratch);
+    ASSERT_EQ(fresh.has_value(), reused.has_value()) << "trial " << t;
+    if (!fresh) continue;
+    ++reports;
+    EXPECT_EQ(fresh->message, reused->message) << "trial " << t;
+    EXPECT_EQ(fresh->clearance, reused->clearance) << "trial " << t;
+  }
+  EXPECT_GT(reports, 20);
+  EXPECT_LT(reports, 280);
+  const Model iiwa = load_robot("iiwa14");
+  ExplainScratch other(iiwa);
+  EXPECT_THROW(cm.explain(random_configuration(*m, rng), other), Error);
+}
+
 TEST(Scene, SphereCageFromEmbeddedScenes) {
   const std::string f = shared_dir() + "/benchmarks/mcvamp/embedded_scenes.json";
   const auto env = std::make_shared<const Environment>(load_scene_file(f + "#panda_sphere_cage"));

@@ -52,6 +52,15 @@ struct CollisionReport {
 
 class CollisionModel;
 
+/// Reusable memory for explain() and world_spheres() over many configurations (a checker's loop):
+/// made for the model's robot, one per thread.
+struct ExplainScratch {
+  explicit ExplainScratch(const Model& m) : kin(m) {}
+  KinematicsData<double> kin;
+  std::vector<Vec3d> centres;
+  std::vector<double> radii;
+};
+
 namespace collision {
 struct Node {  // BVH node: a box (centre, half size; also as corners); leaves hold obstacles [first, first + count)
   float c[3], h[3];
@@ -164,9 +173,13 @@ class CollisionModel {
   /// overlap (environment, self or attachment); nullopt if the configuration is valid.
   /// Throws vcmp::Error if q has the wrong size or a non-finite value.
   std::optional<CollisionReport> explain(std::span<const double> q) const;
+  /// The same with caller-owned scratch (the same result; throws vcmp::Error if it was made for
+  /// another robot).
+  std::optional<CollisionReport> explain(std::span<const double> q, ExplainScratch& scratch) const;
 
   /// World centres and radii of every sphere (robot links, then attachments) in double precision.
   void world_spheres(std::span<const double> q, std::vector<Vec3d>& centres, std::vector<double>& radii) const;
+  void world_spheres(std::span<const double> q, std::vector<Vec3d>& centres, std::vector<double>& radii, KinematicsData<double>& kin) const;
 
   const collision::PackedRobot& packed_robot() const { return *robot_; }
   const collision::PackedEnvironment& packed_environment() const { return *packed_env_; }

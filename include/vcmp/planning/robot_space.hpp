@@ -60,7 +60,7 @@ template <class V>
 class RobotSpace final : public Space<V> {
  public:
   RobotSpace(std::shared_ptr<const CollisionModel> cm, std::shared_ptr<const ConstraintSet> cs, ProjectionOptions opt = {})
-      : cm_(std::move(cm)), cs_(std::move(cs)), opt_(opt), cscr_(*cm_) {
+      : cm_(std::move(cm)), cs_(std::move(cs)), opt_(opt), cscr_(*cm_), explain_(cm_->model()) {
     if (cs_ && cs_->empty()) cs_.reset();
     if (cs_) {
       settings_ = opt_.settings(*cs_);
@@ -137,7 +137,7 @@ class RobotSpace final : public Space<V> {
     return {};
   }
   std::string invalidity(const double* q) override {
-    if (auto r = cm_->explain(std::span<const double>(q, dof()))) return r->message;
+    if (auto r = cm_->explain(std::span<const double>(q, dof()), explain_)) return r->message;
     return {};
   }
   double residual(const double* q) override {
@@ -153,6 +153,7 @@ class RobotSpace final : public Space<V> {
   std::shared_ptr<const ConstraintSet> cs_;
   ProjectionOptions opt_;
   CollisionScratch<V> cscr_;
+  ExplainScratch explain_;  // the double-precision check (invalidity)
   ProjectionSettings settings_, probe_settings_;
   std::unique_ptr<ProjectionScratch<V>> pscr_;
   std::vector<V> probe_;

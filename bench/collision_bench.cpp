@@ -253,7 +253,10 @@ std::vector<std::pair<std::vector<float>, std::vector<float>>> free_edges(const 
     const auto qa = random_q(m, rng);
     std::vector<double> dir(m.dof_count());
     double len = 0;
-    for (double& v : dir) len += (v = n(rng)) * v;
+    for (double& v : dir) {
+      v = n(rng);
+      len += v * v;
+    }
     len = std::sqrt(len);
     std::vector<float> a(qa.begin(), qa.end()), b(a.size());
     bool inside = true;

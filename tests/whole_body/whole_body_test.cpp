@@ -83,8 +83,9 @@ INSTANTIATE_TEST_SUITE_P(Shelf, Bimanual, ::testing::Values("top_to_middle", "mi
 
 // The tuned bimanual settings (range 0.9, perturbation 0.45, candidate_iterations 3; tools/whole_body_sweep.py)
 // need far fewer planner iterations than the previous ones (range 1.0, perturbation 0.3, candidate_iterations 1):
-// 100 seeds per task measured 0.30-0.36x. Iterations are deterministic per seed (no timing), and every plan with
-// the file's settings is re-checked.
+// 100 seeds per task measured 0.30-0.36x; with the centre steps of 4b42da2, 40 seeds: 0.50 / 0.24 / 0.40 (8 seeds
+// gave 0.74 on top_to_middle, too few). Iterations are deterministic per seed (no timing), and every plan with the
+// file's settings is re-checked.
 TEST_P(Bimanual, TunedSettingsNeedFewerIterations) {
   const std::string file = kDir + "bimanual_" + GetParam() + ".json";
   const Problem tuned = load_problem(file);
@@ -93,7 +94,7 @@ TEST_P(Bimanual, TunedSettingsNeedFewerIterations) {
   EXPECT_EQ(tuned.settings.candidate_iterations, 3);
   const Problem old = load_problem(file, {"range=1.0", "perturbation=0.3", "candidate_iterations=1"});
   long it_tuned = 0, it_old = 0;
-  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+  for (std::uint64_t seed = 1; seed <= 16; ++seed) {
     for (const Problem* p : {&tuned, &old}) {
       auto s = p->settings;
       s.seed = seed;
@@ -105,7 +106,7 @@ TEST_P(Bimanual, TunedSettingsNeedFewerIterations) {
     }
   }
   EXPECT_LT(it_tuned, 0.7 * it_old) << "tuned " << it_tuned << ", old " << it_old;
-  std::cout << GetParam() << ": iterations over seeds 1-8, tuned " << it_tuned << ", old " << it_old << "\n";
+  std::cout << GetParam() << ": iterations over seeds 1-16, tuned " << it_tuned << ", old " << it_old << "\n";
 }
 
 TEST(BimanualRobot, SecondBaseIs0765AlongY) {

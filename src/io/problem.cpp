@@ -176,9 +176,6 @@ std::vector<Settable> settables(Problem& p) {
           {"projection.max_step", Settable::Real, &o.max_step},
           {"projection.reduce_rows", Settable::Bool, &o.reduce_rows},
           {"projection.centre_width", Settable::Real, &o.centre_width},
-          {"projection.chord_steps", Settable::Int, &o.chord_steps},
-          {"projection.chord_decrease", Settable::Real, &o.chord_decrease},
-          {"projection.chord_first_lane", Settable::Bool, &o.chord_first_lane},
           {"projection.seed_distance", Settable::Real, &p.seed_distance}};
 }
 
@@ -230,8 +227,6 @@ void check_projection(const Problem& p, const std::string& where) {
   if (!(o.max_step > 0)) bad("max_step", "must be positive");
   if (!(p.seed_distance >= 0)) bad("seed_distance", "must be >= 0");
   if (!(o.centre_width >= 0)) bad("centre_width", "must be >= 0");
-  if (o.chord_steps < 0) bad("chord_steps", "must be >= 0");
-  if (!(o.chord_decrease > 0 && o.chord_decrease <= 1)) bad("chord_decrease", "must be in (0, 1]");
 }
 
 /// Projects a start/goal onto the manifold if needed and checks it; throws naming the culprit.

@@ -884,17 +884,14 @@ TEST(Projection, ComRowsEqualComJacobian) {
   testing::for_each_lane_width([](auto lanes) { com_rows_equal_com_jacobian<typename decltype(lanes)::type>(); });
 }
 
-// ProjectionSettings::centre_width (narrow rows stepped toward their middle) and chord_steps (later
-// steps reuse the first full step's Jacobian and factor) change the steps, not what a converged
-// lane is: every converged lane holds the constraint per the double-precision reference, inside
-// the joint limits, about as many lanes converge as with the plain steps. Seeds near each set's
-// manifold (radius 0.02, as the planner's edge points) and far (0.3, 1.0: the stale Jacobian must
-// be refreshed). The counts show the options at work: on the held orientation (five rows 2e-4
-// wide) the centre steps need fewer cycles, on sets with at most one such row they are the plain
-// steps; chord steps replace some Jacobian evaluations; with
-// chord_steps = 1000 the far seeds still get new Jacobians (the decrease rule).
+// ProjectionSettings::centre_width (narrow rows stepped toward their middle) changes the steps,
+// not what a converged lane is: every converged lane holds the constraint per the double-precision
+// reference, inside the joint limits, about as many lanes converge as with the plain steps. Seeds
+// near each set's manifold (radius 0.02, as the planner's edge points) and far (0.3, 1.0). The
+// counts show the option at work: on the held orientation (five rows 2e-4 wide) the centre steps
+// need fewer cycles, on sets with at most one such row they are the plain steps.
 struct StepCounts {
-  int total = 0, converged = 0, bad = 0, outside = 0, iterations = 0, jacobians = 0, reused = 0, calls = 0, calls_refreshed = 0;
+  int total = 0, converged = 0, bad = 0, outside = 0, iterations = 0, jacobians = 0, calls = 0;
 };
 
 template <class V>
@@ -910,8 +907,6 @@ StepCounts count_steps(const ConstraintSet& set, const ProjectionSettings& st, c
     ++o.calls;
     o.iterations += s.iterations;
     o.jacobians += s.jacobians;
-    o.reused += s.chord_reused;
-    if (s.chord_reused > 0 && s.jacobians > 1) ++o.calls_refreshed;
     for (int i = 0; i < W; ++i) {
       ++o.total;
       const auto qi = testing::unpack(q, i);
@@ -926,7 +921,7 @@ StepCounts count_steps(const ConstraintSet& set, const ProjectionSettings& st, c
 }
 
 template <class V>
-void centre_and_chord_steps() {
+void centre_steps() {
   auto sets = reduced_row_sets();                 // plane, held orientation, mixed bounds, maze-like, bimanual
   sets.insert(sets.begin() + 4, problem(1).set);  // the line with zero-width rows (equalities)
   ProjectionSettings plain;
@@ -934,12 +929,9 @@ void centre_and_chord_steps() {
   plain.max_iterations = 51;
   plain.damping = 1e-6;
   plain.max_distance = 0;
-  ProjectionSettings centre = plain, chord = plain, both = plain, stale = plain;
-  centre.centre_width = both.centre_width = 0.01;
-  chord.chord_steps = both.chord_steps = 3;
-  stale.chord_steps = 1000;
-  const ProjectionSettings* variants[5] = {&plain, &centre, &chord, &both, &stale};
-  int reused = 0, fewer_jacobians = 0, refreshed_far = 0;
+  ProjectionSettings centre = plain;
+  centre.centre_width = 0.01;
+  const ProjectionSettings* variants[2] = {&plain, &centre};
   for (std::size_t w = 0; w < sets.size(); ++w) {
     const ConstraintSet& set = *sets[w];
     const bool bimanual = w + 1 == sets.size();
@@ -960,22 +952,17 @@ void centre_and_chord_steps() {
         for (std::size_t j = 0; j < q.size(); ++j) q[j] = std::clamp(q[j] + u(rng), set.lower_limits()[j], set.upper_limits()[j]);
         seeds.push_back(q);
       }
-      StepCounts c[5];
-      for (int v = 0; v < 5; ++v) {
+      StepCounts c[2];
+      for (int v = 0; v < 2; ++v) {
         c[v] = count_steps<V>(set, *variants[v], seeds);
         const std::string what = "set " + std::to_string(w) + " radius " + std::to_string(radius) + " variant " + std::to_string(v);
         EXPECT_EQ(c[v].bad, 0) << what;
         EXPECT_EQ(c[v].outside, 0) << what;
         EXPECT_GE(c[v].converged, (radius < 0.5 ? 0.97 : 0.85) * c[0].converged - 1) << what;
-        if (v == 0) EXPECT_EQ(c[v].reused, 0) << what;
       }
       if (simd::width<V> == simd::width<simd::Default>)
-        std::printf(
-            "set %zu radius %.2f: converged / cycles / Jacobians / reused, plain %d/%d/%d/%d centre %d/%d/%d/%d chord %d/%d/%d/%d both "
-            "%d/%d/%d/%d stale %d/%d/%d/%d\n",
-            w, radius, c[0].converged, c[0].iterations, c[0].jacobians, c[0].reused, c[1].converged, c[1].iterations, c[1].jacobians,
-            c[1].reused, c[2].converged, c[2].iterations, c[2].jacobians, c[2].reused, c[3].converged, c[3].iterations, c[3].jacobians,
-            c[3].reused, c[4].converged, c[4].iterations, c[4].jacobians, c[4].reused);
+        std::printf("set %zu radius %.2f: converged / cycles / Jacobians, plain %d/%d/%d centre %d/%d/%d\n", w, radius, c[0].converged,
+                    c[0].iterations, c[0].jacobians, c[1].converged, c[1].iterations, c[1].jacobians);
       if (radius < 0.05) EXPECT_GE(c[0].converged, c[0].total * 0.95) << "set " << w;
       // The centre steps only act on rows narrower than 0.01 that are not equalities: the held
       // orientation's five rows.
@@ -984,27 +971,15 @@ void centre_and_chord_steps() {
         EXPECT_EQ(c[1].iterations, c[0].iterations);
         EXPECT_EQ(c[1].converged, c[0].converged);
       }
-      if (radius < 0.05) {  // near the manifold a reused factor costs no extra cycles here
-        // (but the bimanual pose's hinged rows refuse most reuse and cost a few: 41 -> 45 cycles)
-        if (!bimanual) EXPECT_LE(c[2].iterations, c[0].iterations + c[0].calls / 2) << "set " << w;
-        EXPECT_LE(c[3].iterations, c[1].iterations + c[0].calls / 2) << "set " << w;
-        if (w == 0 || w == 4) EXPECT_LT(c[2].jacobians, c[0].jacobians) << "set " << w;
-      }
-      reused += c[2].reused + c[3].reused;
-      fewer_jacobians += c[2].jacobians < c[0].jacobians;
-      if (radius > 0.5) refreshed_far += c[4].calls_refreshed;
     }
   }
-  EXPECT_GT(reused, 0);
-  EXPECT_GT(fewer_jacobians, 0);
-  EXPECT_GT(refreshed_far, 0);
 }
-TEST(Projection, CentreAndChordStepsConverge) {
-  centre_and_chord_steps<double>();
-  testing::for_each_lane_width([](auto lanes) { centre_and_chord_steps<typename decltype(lanes)::type>(); });
+TEST(Projection, CentreStepsConverge) {
+  centre_steps<double>();
+  testing::for_each_lane_width([](auto lanes) { centre_steps<typename decltype(lanes)::type>(); });
 }
 
-// Without the options the counters count the plain steps: one Jacobian per step, none reused.
+// The counter counts the steps: one Jacobian per step.
 TEST(Projection, JacobianCountIsTheStepCount) {
   const auto& p = problem(0);
   ProjectionSettings st;
@@ -1012,7 +987,6 @@ TEST(Projection, JacobianCountIsTheStepCount) {
   ProjectionScratch<simd::Default> s(*p.set);
   auto q = testing::pack<simd::Default>(problems::seeds(p, simd::width<simd::Default>, 0.3, 91), 0);
   project(*p.set, st, q.data(), s);
-  EXPECT_EQ(s.chord_reused, 0);
   EXPECT_GE(s.jacobians, s.iterations - 1);  // one constraint: a step in every cycle but the last
   EXPECT_LE(s.jacobians, s.iterations);
 }

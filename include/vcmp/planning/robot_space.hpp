@@ -31,9 +31,6 @@ struct ProjectionOptions {
   double max_distance = 0.0;      // a lane farther than this from its seed fails (<= 0: no limit)
   bool reduce_rows = true;        // ProjectionSettings::reduce_rows (the same results, fewer rows per step)
   double centre_width = 0.01;     // ProjectionSettings::centre_width (0: the hinge on every row)
-  int chord_steps = 0;            // ProjectionSettings::chord_steps (0: a new Jacobian every step)
-  double chord_decrease = 0.25;   // ProjectionSettings::chord_decrease
-  bool chord_first_lane = true;   // ProjectionSettings::chord_first_lane (false: edges' projections only)
 
   /// The projection settings for a constraint set: Stacked for several constraints (coupled stacks
   /// converge in far fewer steps than cyclically), Cyclic (the same thing) for one. With 1e-6 the
@@ -49,9 +46,6 @@ struct ProjectionOptions {
     s.max_distance = max_distance;
     s.reduce_rows = reduce_rows;
     s.centre_width = centre_width;
-    s.chord_steps = chord_steps;
-    s.chord_decrease = chord_decrease;
-    s.chord_first_lane = chord_first_lane;
     return s;
   }
 };

@@ -78,42 +78,4 @@ void solve_spd(V* A, V* b, int n) {
   }
 }
 
-/// solve_spd's second half: L L^T x = b with the factor of an earlier factor_spd(A, n).
-template <class V>
-void substitute_spd(const V* A, V* b, int n) {
-  switch (n) {
-#define VCMP_CHOL_CASE(k) \
-  case k:                 \
-    return cholesky_substitute<k>(A, b);
-    VCMP_CHOL_CASE(1)
-    VCMP_CHOL_CASE(2)
-    VCMP_CHOL_CASE(3)
-    VCMP_CHOL_CASE(4)
-    VCMP_CHOL_CASE(5)
-    VCMP_CHOL_CASE(6)
-#undef VCMP_CHOL_CASE
-    default:
-      return cholesky_substitute<0>(A, b, n);
-  }
-}
-
-/// solve_spd's first half: the factor of A in place.
-template <class V>
-void factor_spd(V* A, int n) {
-  switch (n) {
-#define VCMP_CHOL_CASE(k) \
-  case k:                 \
-    return cholesky_factor<k>(A);
-    VCMP_CHOL_CASE(1)
-    VCMP_CHOL_CASE(2)
-    VCMP_CHOL_CASE(3)
-    VCMP_CHOL_CASE(4)
-    VCMP_CHOL_CASE(5)
-    VCMP_CHOL_CASE(6)
-#undef VCMP_CHOL_CASE
-    default:
-      return cholesky_factor<0>(A, n);
-  }
-}
-
 }  // namespace vcmp

@@ -42,13 +42,6 @@ struct ProjectionSettings {
   // outside of (plus equality rows) only; the other rows are zero in every such lane, so the step is
   // the full system's (same values, a zero's sign aside). false: always all rows (the reference).
   bool reduce_rows = true;
-  // Chord (simplified Newton) steps, Cyclic InnerLM: after a constraint's full step in one project()
-  // call, at most chord_steps consecutive later steps on it reuse that step's Jacobian rows and the
-  // Cholesky factor of J J^T + damping I (only FK and the residual are recomputed; the step is
-  // J^T (J J^T + damping I)^-1 e with the stored factor). A full step (new Jacobian and factor)
-  // is taken instead when some stepping lane's residual norm fell by less than the factor
-  // chord_decrease since the constraint's last step, or needs a row the stored rows lack
-  // (reduce_rows). 0: every step is a full one (the reference). Stacked sets always take full steps.
   // Cyclic InnerLM on a pose constraint (reduce_rows or not: the same steps): rows whose bounds are narrower than this
   // (but not equal) are stepped toward the middle of their bounds in every stepping lane (residual
   // value - middle, Jacobian row not hinged), as if they were equalities, instead of toward the
@@ -57,9 +50,6 @@ struct ProjectionSettings {
   // Only constraints with at least two such rows (one alone cannot be pushed out by the step on
   // another). Convergence is still judged on the hinged residual. 0: off (the hinge everywhere).
   double centre_width = 0;
-  int chord_steps = 0;
-  double chord_decrease = 0.25;
-  bool chord_first_lane = true;  // also in ProjectMode::FirstLane calls (false: AllLanes calls only)
 };
 
 /// Names for settings fields, e.g. "inner_lm" (throws Error otherwise).
@@ -102,10 +92,6 @@ class ProjectionScratch {
   // Empty when the set has one constraint.
   std::vector<int> order, order_start, order_row, chol, fwd, back;
   bool J_clean = false;  // s.J holds the stacked layout, zero outside each constraint's columns
-  // ProjectionSettings::chord_steps, per constraint: its Jacobian rows (chord_R x n) and the factor
-  // of J J^T + damping I (chord_R x chord_R) of its last full step, which rows they are (bit r; 0:
-  // none yet in this call), the chord steps taken since, and the squared residual norm per lane at
-  // its last step.
   // ProjectionSettings::centre_width: per constraint, its rows stepped toward the middle (bit r),
   // that middle per row, and the constraint with those rows' bounds set to the middle (for the
   // unhinged Jacobian rows); built for the width centre_built_for.
@@ -113,14 +99,9 @@ class ProjectionScratch {
   std::vector<unsigned> centre_rows;
   std::vector<std::array<simd::Scalar<V>, 6>> centre_mid;
   std::vector<Constraint> centred;
-  int chord_R = 0;
-  std::vector<V> chord_J, chord_A, chord_r2;
-  std::vector<unsigned> chord_rows;
-  std::vector<int> chord_age;
   // Statistics of the last project() call.
   int iterations = 0;                 // cycles run
   int jacobians = 0;                  // Jacobian evaluations (full steps), cyclic mode
-  int chord_reused = 0;               // steps that reused a stored factor (chord_steps)
   std::uint32_t diverged = 0;         // lanes stopped by the distance guard (bit i = lane i)
   std::vector<double> lane_residual;  // per lane, largest constraint residual norm seen in the last cycle
 };

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <iterator>
 #include <limits>
@@ -219,12 +220,6 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
     upper.push_back(detail::inward<simd::Scalar<V>>(set.upper_limits()[c], true));
     finite_limits = finite_limits && std::isfinite(set.lower_limits()[c]) && std::isfinite(set.upper_limits()[c]);
   }
-  for (std::size_t ci = 0; ci < m; ++ci) chord_R = std::max(chord_R, set[ci].rows);
-  chord_J.assign(m * chord_R * nd, V(0));
-  chord_A.assign(m * chord_R * chord_R, V(0));
-  chord_r2.assign(m, V(0));
-  chord_rows.assign(m, 0u);
-  chord_age.assign(m, 0);
   for (std::size_t ci = 0; ci < m; ++ci) {
     const Constraint& c = set[ci];
     unsigned eq = 0;
@@ -439,43 +434,6 @@ void reduced_step(const ConstraintSet& set, const ProjectionSettings& st, std::s
   add_transposed(J, nr, n, b, set[ci].cols, dq, all_cols);
 }
 
-/// dq = J^T x for nr rows of constraint ci (J: nr rows, stride n, columns set[ci].cols).
-template <class V>
-VCMP_INLINE void transposed_step(const ConstraintSet& set, std::size_t ci, int nr, int n, const V* J, const V* x, ProjectionScratch<V>& s) {
-  V* dq = s.dq.data();
-  const bool all_cols = static_cast<int>(set[ci].cols.size()) == n;
-  if (!all_cols)
-    for (int c = 0; c < n; ++c) dq[c] = V(0);
-  add_transposed(J, nr, n, x, set[ci].cols, dq, all_cols);
-}
-
-/// reduced_step's arithmetic with the factor of J J^T + damping I kept in A (nr x nr) for
-/// chord_step (ProjectionSettings::chord_steps).
-template <class V>
-void factored_step(const ConstraintSet& set, const ProjectionSettings& st, std::size_t ci, int nr, int n, const V* e, const V* J, V* A,
-                   ProjectionScratch<V>& s) {
-  const V lambda = lift<V>(st.damping);
-  V* b = s.b.data();
-  const std::vector<int>& runs = s.pair_runs[ci * set.size() + ci];
-  for (int i = 0; i < nr; ++i) row_dots(J + i * n, J, n, i + 1, runs, A + i * nr);
-  for (int i = 0; i < nr; ++i) {
-    A[i * nr + i] = A[i * nr + i] + lambda;
-    b[i] = e[i];
-  }
-  factor_spd(A, nr);
-  substitute_spd(A, b, nr);
-  transposed_step(set, ci, nr, n, J, b, s);
-}
-
-/// The chord step: dq = J^T (J J^T + damping I)^-1 e with the J and factor of an earlier factored_step.
-template <class V>
-void chord_step(const ConstraintSet& set, std::size_t ci, int nr, int n, const V* e, const V* J, const V* A, ProjectionScratch<V>& s) {
-  V* b = s.b.data();
-  for (int i = 0; i < nr; ++i) b[i] = e[i];
-  substitute_spd(A, b, nr);
-  transposed_step(set, ci, nr, n, J, b, s);
-}
-
 /// q -= rate * dq on lanes in `move` (norm capped, limits clamped).
 template <class V>
 void apply_step(const ConstraintSet& set, const ProjectionSettings& st, const simd::Mask<V>& move, V* q, ProjectionScratch<V>& s) {
@@ -534,11 +492,6 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
   V worst = V(0);
   s.iterations = 0;
   s.jacobians = 0;
-  s.chord_reused = 0;
-  const bool chord = st.chord_steps > 0 && st.method == ProjectionMethod::InnerLM && (st.chord_first_lane || mode == ProjectMode::AllLanes);
-  const V chord_dec2 = lift<V>(st.chord_decrease * st.chord_decrease);
-  if (chord)
-    for (auto& r : s.chord_rows) r = 0u;
   const bool centre = st.centre_width > 0 && st.method == ProjectionMethod::InnerLM;
   if (centre && s.centre_built_for != st.centre_width) {
     s.centre_built_for = st.centre_width;
@@ -557,7 +510,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
         c.lower[r] = c.upper[r] = static_cast<double>(static_cast<S>(mid));
       }
       // One narrow row alone cannot be pushed out by the step on another: the hinge steps stay.
-      if (__builtin_popcount(s.centre_rows[ci]) < 2) s.centre_rows[ci] = 0u;
+      if (std::popcount(s.centre_rows[ci]) < 2) s.centre_rows[ci] = 0u;
     }
   }
   for (int it = 0; it < st.max_iterations && simd::any(active); ++it) {
@@ -594,43 +547,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
           }
         }
         ++s.jacobians;
-        if (chord && c.rows <= 32) {
-          V* e = s.e.data();
-          const int R = s.chord_R;
-          V* Jc = s.chord_J.data() + ci * R * n;
-          V* Ac = s.chord_A.data() + ci * R * R;
-          unsigned want = 0;
-          if (reduce && nr > 0)
-            for (int t = 0; t < nr; ++t) want |= 1u << rows[t];
-          else
-            want = c.rows == 32 ? ~0u : (1u << c.rows) - 1u;
-          const unsigned have = s.chord_rows[ci];
-          if (have && (want & ~have) == 0 && s.chord_age[ci] < st.chord_steps &&
-              !simd::any(so3::mask_and<V>(need, r2 > s.chord_r2[ci] * chord_dec2))) {
-            int t = 0;
-            for (int r = 0; r < c.rows; ++r)
-              if ((have >> r) & 1u) e[t++] = e[r];  // r >= t: in place
-            detail::chord_step(set, ci, t, n, e, Jc, Ac, s);
-            ++s.chord_age[ci];
-            --s.jacobians;
-            ++s.chord_reused;
-          } else {
-            int k = c.rows;
-            if (reduce && nr > 0) {
-              for (int t = 0; t < nr; ++t) e[t] = e[rows[t]];
-              detail::pose_jacobian_rows(*model, cj, s.eval, s.eval.cache[ci], rows, nr, Jc);
-              k = nr;
-            } else if (cen) {
-              detail::jacobian_rows(set, cj, s.eval, s.eval.cache[ci], Jc, false);
-            } else {
-              evaluate_jacobian(set, ci, q, s.eval, Jc);
-            }
-            detail::factored_step(set, st, ci, k, n, e, Jc, Ac, s);
-            s.chord_rows[ci] = want;
-            s.chord_age[ci] = 0;
-          }
-          s.chord_r2[ci] = r2;
-        } else if (reduce && nr > 0) {
+        if (reduce && nr > 0) {
           V* e = s.e.data();
           for (int t = 0; t < nr; ++t) e[t] = e[rows[t]];  // rows[t] >= t: in place
           if (cen)

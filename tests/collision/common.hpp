@@ -136,6 +136,20 @@ inline std::vector<double> random_configuration(const Model& m, std::mt19937& rn
   return q;
 }
 
+/// Calls f(q, centres, radii) (CollisionModel::world_spheres) at `count` random configurations
+/// drawn from std::mt19937(seed).
+template <class F>
+void for_random_world_spheres(const CollisionModel& cm, unsigned seed, int count, F&& f) {
+  std::mt19937 rng(seed);
+  std::vector<Vec3d> c;
+  std::vector<double> r;
+  for (int t = 0; t < count; ++t) {
+    const std::vector<double> q = random_configuration(cm.model(), rng);
+    cm.world_spheres(q, c, r);
+    f(q, c, r);
+  }
+}
+
 template <class V>
 std::vector<V> pack_lanes(const std::vector<std::vector<double>>& configs) {
   const std::size_t n = configs[0].size();

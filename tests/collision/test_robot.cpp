@@ -226,13 +226,8 @@ TEST(Robot, SegmentBoundsContainTheirLinks) {
     EXPECT_TRUE(L.bound_w >= 0 && L.bound_w <= 1) << L.name;
   }
   EXPECT_EQ(segment, static_cast<int>(R.links.size()) - 1);
-  std::mt19937 rng(11);
-  std::vector<Vec3d> c;
-  std::vector<double> r;
   double tightest = 1e9;
-  for (int t = 0; t < 2000; ++t) {
-    const std::vector<double> q = random_configuration(*m, rng);
-    cm.world_spheres(q, c, r);
+  for_random_world_spheres(cm, 11, 2000, [&](const std::vector<double>&, const std::vector<Vec3d>& c, const std::vector<double>& r) {
     for (const auto& L : R.links) {
       if (L.bound_a < 0) continue;
       const Vec3d centre = c[L.bound_b] + static_cast<double>(L.bound_w) * (c[L.bound_a] - c[L.bound_b]);
@@ -243,7 +238,7 @@ TEST(Robot, SegmentBoundsContainTheirLinks) {
         tightest = std::min(tightest, slack);
       }
     }
-  }
+  });
   EXPECT_LT(tightest, 1e-4);  // tight (a sphere touches each bound up to the padding)
 }
 
@@ -269,14 +264,9 @@ TEST(Robot, CullBoxesContainWhatTheyCull) {
   const auto env = std::make_shared<const Environment>(load_scene_file(f));
   const CollisionModel cm(m, env, load_scene_attachments(f, *m));
   const auto& R = cm.packed_robot();
-  std::mt19937 rng(5);
   KinematicsData<double> d(*m);
-  std::vector<Vec3d> c;
-  std::vector<double> r;
   double tightest = 1e9;
-  for (int t = 0; t < 2000; ++t) {
-    const std::vector<double> q = random_configuration(*m, rng);
-    cm.world_spheres(q, c, r);
+  for_random_world_spheres(cm, 5, 2000, [&](const std::vector<double>& q, const std::vector<Vec3d>& c, const std::vector<double>& r) {
     forward_kinematics(*m, q.data(), d);
     for (const auto& L : R.links) {
       const Transformd& T = d.body_pose[L.body];
@@ -292,7 +282,7 @@ TEST(Robot, CullBoxesContainWhatTheyCull) {
         }
       }
     }
-  }
+  });
   EXPECT_LT(tightest, 1e-3);  // the boxes are tight somewhere (not trivially huge)
   const auto& E = cm.packed_environment();
   for (const auto& o : E.obstacles) {

@@ -14,7 +14,8 @@ A planner with several runs of one problem (`vcmp bench --seeds N` on the Panda 
 one OMPL run) enters with its per-problem time = the mean over its successful runs of that problem; a problem
 counts as solved by it when at least one run succeeded (reference_runs_failed_on_both counts the reference's
 failed runs on the problems compared).
-Records with cpu_time_ns (thread CPU time; vcmp: the whole plan() call, simplification included; OMPL: solve())
+Records with cpu_time_ns (thread CPU time of the planning_time_ns interval: vcmp's planning, OMPL's solve(); records
+before 2026-12-18: vcmp's whole plan() call)
 also give cpu_median_ms / cpu_mean_ms per row and the three speed-ups on CPU time (cpu_speedup_* keys). On a loaded
 machine wall time inflates long runs more than short ones (a 0.1 ms run rarely loses the core, a 1 s run loses it
 in proportion to the load), so wall-time ratios between a fast and a slow planner grow with the load.
@@ -182,8 +183,7 @@ def report_md(summary, meta):
         lines.append("")
         cpu_rows = [r for r in rows if r["bin"] == "all" and "cpu_median_ms" in r]
         if cpu_rows:
-            lines += ["Thread CPU time (vcmp: the whole plan() call, simplification included unless run with --set simplify=false; "
-                      "OMPL: solve()):", "",
+            lines += ["Thread CPU time of the planning interval (vcmp: planning, as planning_time_ns; OMPL: solve()):", "",
                       f"| planner | CPU median ms | CPU mean ms | CPU speed-up of {ref} (median / mean; per-problem median) |",
                       "|---|---|---|---|"]
             for r in cpu_rows:

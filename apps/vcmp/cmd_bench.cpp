@@ -180,12 +180,15 @@ json run_one(const std::string& planner, const Problem& p, const BenchOptions& o
     s.time_limit = o.timeout;
     s.max_iterations = 1'000'000'000;  // the timeout is the only limit, as for OMPL
     s.two_stage = planner == "vcmp";
+    s.measure_cpu_time = true;
     planning::Planner<simd::Default> pl(p.space<>(), s);
-    // CPU time of the planning thread over the whole plan() call: this also counts the simplification
-    // and the input checks, which planning_time_ns leaves out, so it errs against vcmp.
+    // cpu_time_ns: thread CPU time of the interval planning_time_ns times (as OMPL's, solve() only).
+    // plan_call_cpu_ns: the whole plan() call, which also converts the float path to double rows
+    // (a few hundred small allocations, ~12 us on the plane suite) and simplifies it if asked.
     const std::int64_t c0 = thread_cpu_ns();
     res = pl.plan(p.start, p.goal);
-    r["cpu_time_ns"] = thread_cpu_ns() - c0;
+    r["plan_call_cpu_ns"] = thread_cpu_ns() - c0;
+    r["cpu_time_ns"] = res.planning_cpu_ns;
 #if defined(VCMP_HAVE_OMPL)
   } else if (is_ompl(planner)) {
     const OmplTuning t = ompl_tuning(spec.name, o.keep_orientation);

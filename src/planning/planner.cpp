@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <ctime>
 #include <limits>
 
 #include "vcmp/planning/nearest.hpp"
@@ -25,6 +26,11 @@ float inward(double limit, bool upper) {
 /// resolution apart when the lanes allow it (spare lanes cost nothing; after projection the gaps
 /// then rarely exceed the resolution, so no bisection round is needed).
 constexpr double kEdgeSpacing = 0.5;
+std::int64_t thread_cpu_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000LL + t.tv_nsec;
+}
 }  // namespace
 
 void PlannerSettings::check() const {
@@ -582,6 +588,7 @@ std::vector<float> Planner<V>::simplify(std::vector<float> path) {
 template <class V>
 PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<double>& goal) {
   using clock = std::chrono::steady_clock;
+  const std::int64_t cpu0 = s_.measure_cpu_time ? thread_cpu_ns() : 0;
   const auto t0 = clock::now();
   PlanResult r;
   const int n = dof_;
@@ -591,6 +598,11 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   rng_.reseed(s_.seed);
   st_ = PlannerStats{};
   auto elapsed = [&] { return std::chrono::duration_cast<std::chrono::nanoseconds>(clock::now() - t0).count(); };
+  // The end of the timed interval: the wall clock first, so that the CPU clock read is not in it.
+  auto stop_clocks = [&] {
+    r.planning_time_ns = elapsed();
+    if (s_.measure_cpu_time) r.planning_cpu_ns = thread_cpu_ns() - cpu0;
+  };
   std::vector<float> fs(start.begin(), start.end()), fg(goal.begin(), goal.end()), x(n), target(n);
   // Endpoints: constraints in double precision; validity by one batched float check of both,
   // with the double-precision reference (and its message) only where that check fails.
@@ -718,7 +730,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
   r.nodes = static_cast<std::size_t>(trees_[0].size() + trees_[1].size());
   r.stats = st_;
   if (!solved) {
-    r.planning_time_ns = elapsed();
+    stop_clocks();
     r.reason = std::string(to_string(r.status)) + " reached after " + std::to_string(r.iterations) + " iterations and " +
                std::to_string(r.nodes) + " nodes";
     return r;
@@ -751,7 +763,7 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     }
   }
   // Exact endpoints (the float copies differ from the double inputs by rounding only).
-  r.planning_time_ns = elapsed();
+  stop_clocks();
   auto to_double = [&](const std::vector<float>& p) {
     std::vector<std::vector<double>> out(p.size() / n);
     for (std::size_t i = 0; i < out.size(); ++i)

@@ -118,6 +118,9 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
       if (good) vcmp_ms[i].push_back(r.at("planning_time_ns").get<double>());
       if (good) vcmp_cpu[i].push_back(r.at("cpu_time_ns").get<double>());
       EXPECT_GT(r.at("cpu_time_ns").get<double>(), 0) << r.dump();
+      // the planning interval on the CPU clock: within its wall time, and within the whole plan() call
+      EXPECT_LE(r.at("cpu_time_ns").get<double>(), r.at("planning_time_ns").get<double>() + 1e5) << r.dump();
+      EXPECT_GE(r.at("plan_call_cpu_ns").get<double>(), r.at("cpu_time_ns").get<double>()) << r.dump();
     } else {
       EXPECT_FALSE(r.contains("repeat")) << r.dump();
       if (good) ompl_ms[i] = r.at("planning_time_ns").get<double>();

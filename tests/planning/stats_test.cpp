@@ -49,3 +49,26 @@ TEST(PlannerStats, NamesCarryTheirValues) {
   EXPECT_EQ(edges, r.stats.edges);
   EXPECT_GT(r.stats.extends, 0);
 }
+
+// measure_cpu_time: the planning interval on the thread CPU clock, next to planning_time_ns; off by default.
+TEST(PlannerStats, CpuTimeOfThePlanningInterval) {
+  using V = simd::Default;
+  auto make = [](bool measure) {
+    auto space = std::make_unique<FunctionSpace<V>>(
+        std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2},
+        [](const V* q) { return simd::abs(q[2]) > V(0.05f) || q[0] > V(0.9f); },
+        [](const double* q) { return std::abs(q[2]) > 0.05 || q[0] > 0.9; });
+    test::constrain_to_unit_sphere(*space);
+    PlannerSettings st;
+    st.seed = 3;
+    st.measure_cpu_time = measure;
+    return Planner<V>(std::move(space), st).plan({0, 0.6, 0.8}, {0, -0.6, -0.8});
+  };
+  const PlanResult off = make(false), on = make(true);
+  ASSERT_TRUE(off.solved() && on.solved());
+  EXPECT_EQ(off.planning_cpu_ns, 0);
+  EXPECT_GT(on.planning_cpu_ns, 0);
+  // One thread: CPU time cannot exceed the wall interval by more than the clocks' reads and granularity.
+  EXPECT_LE(on.planning_cpu_ns, on.planning_time_ns + 100'000);
+  EXPECT_EQ(on.iterations, off.iterations);  // measuring does not change the plan
+}

@@ -56,6 +56,7 @@ struct PlannerSettings {
                                       // from the node just added while each step gets closer (1: RRT-Connect's single step)
   bool simplify = true;               // shortcut the path
   int simplify_attempts = 200;
+  bool measure_cpu_time = false;  // also record PlanResult::planning_cpu_ns (two thread-CPU clock reads per plan)
   /// Throws vcmp::Error naming the setting if a value is out of range or contradicts another.
   void check() const;
 };
@@ -124,6 +125,7 @@ struct PlanResult {
   std::vector<std::vector<double>> simplified;  // dense simplified path (== path if not simplified)
   long iterations = 0;
   std::int64_t planning_time_ns = 0, simplify_time_ns = 0;
+  std::int64_t planning_cpu_ns = 0;  // thread CPU time of the planning_time_ns interval (PlannerSettings::measure_cpu_time)
   std::size_t nodes = 0;
   double cost = 0, simplified_cost = 0;  // joint-space length
   PlannerStats stats;                    // counters of the planning part (simplification not counted)

@@ -234,6 +234,19 @@ bool Planner<V>::all_valid(const float* pts, int n) {
 }
 
 template <class V>
+std::uint32_t Planner<V>::check_valid_projected(int n) {
+  ++st_.validity_batches;
+  const std::uint32_t lanes = n >= 32 ? ~0u : ((1u << n) - 1u);
+  return simd::bits<V>(space_->valid(batch_.data())) & lanes;
+}
+
+template <class V>
+bool Planner<V>::all_valid_projected() {
+  ++st_.validity_batches;
+  return space_->all_valid(batch_.data());
+}
+
+template <class V>
 std::uint32_t Planner<V>::project_points(float* pts, int n, bool first_lane, int extra) {
   load_batch(pts, n);
   ++st_.projections;
@@ -290,13 +303,18 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   int placed = project_end ? W : std::min(W, static_cast<int>(std::ceil(L / (kEdgeSpacing * res))) - 1);
   placed = std::max(placed, 1);
   const int segments = project_end ? placed : placed + 1;
-  pts_.clear();
-  pts_.insert(pts_.end(), a, a + n);
-  for (int i = 1; i <= placed; ++i) {
-    const float t = static_cast<float>(i) / segments;
-    for (int j = 0; j < n; ++j) pts_.push_back(lerp(j, t));
+  pts_.resize(static_cast<std::size_t>(placed + (project_end ? 1 : 2)) * n);
+  {
+    float* w = pts_.data();
+    const float *lo = lo_.data(), *hi = hi_.data();
+    std::copy_n(a, n, w);
+    for (int i = 1; i <= placed; ++i) {
+      const float t = static_cast<float>(i) / segments;
+      float* row = w + static_cast<std::size_t>(i) * n;
+      for (int j = 0; j < n; ++j) row[j] = std::clamp(a[j] + t * (b[j] - a[j]), lo[j], hi[j]);  // lerp(j, t)
+    }
+    if (!project_end) std::copy_n(b, n, w + static_cast<std::size_t>(placed + 1) * n);
   }
-  if (!project_end) pts_.insert(pts_.end(), b, b + n);
   float* p1 = pts_.data() + n;
   const std::uint32_t conv = project_points(p1, placed, false);
   if (!partial && conv != full(placed)) return ++st_.edge_fail_project, false;
@@ -311,8 +329,8 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
       polyline += dist(pts_.data() + static_cast<std::size_t>(i - 1) * n, pts_.data() + static_cast<std::size_t>(i) * n);
     if (polyline > give_up) return false;
   }
-  if (!partial && !all_valid(p1, placed)) return ++st_.edge_fail_collision, false;
-  const std::uint32_t good = partial ? conv & check_valid(p1, placed) : full(placed);
+  if (!partial && !all_valid_projected()) return ++st_.edge_fail_collision, false;
+  const std::uint32_t good = partial ? conv & check_valid_projected(placed) : full(placed);
   if (good != full(placed)) {
     // Keep the valid prefix: the edge ends at the last point before the first failure.
     const int keep = std::countr_one(good);
@@ -363,7 +381,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
         if (bounded) polyline += static_cast<double>(du) + dv - glen[g0 + l];
       }
       if (bounded && polyline > give_up) return false;
-      if (!all_valid(mids_.data(), k)) return ++st_.edge_fail_refine_collision, false;
+      if (!all_valid_projected()) return ++st_.edge_fail_refine_collision, false;
       pts_.insert(pts_.end(), mids_.begin(), mids_.begin() + static_cast<std::ptrdiff_t>(k) * n);
     }
     next_order_.clear();
@@ -400,7 +418,8 @@ std::uint32_t Planner<V>::probe_edges(const float* a, const float* cands, std::u
       for (int j = 0; j < n; ++j) probe_[static_cast<std::size_t>(row) * n + j] = std::clamp(a[j] + t * (b[j] - a[j]), lo_[j], hi_[j]);
     }
   }
-  const std::uint32_t held = project_points(probe_.data(), row, false) & check_valid(probe_.data(), row);
+  const std::uint32_t converged = project_points(probe_.data(), row, false);
+  const std::uint32_t held = converged & check_valid_projected(row);
   std::uint32_t out = 0;
   for (int q = 0; q < k; ++q) {
     const std::uint32_t mine = ((1u << m) - 1u) << (q * m);
@@ -501,7 +520,7 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
     const long it0 = st_.projection_iterations;
     const std::uint32_t conv = project_points(c, W, true, s_.candidate_iterations);
     st_.stage1_iterations += st_.projection_iterations - it0;
-    const std::uint32_t good = conv ? conv & check_valid(c, W) : 0u;
+    const std::uint32_t good = conv ? conv & check_valid_projected(W) : 0u;
     // The first valid candidates within twice the step, in lane order; if an edge fails, the next
     // candidate is tried (at most edge_attempts).
     int tried = 0;

@@ -187,6 +187,10 @@ class Planner {
   std::uint32_t check_valid(const float* pts, int n);
   /// True when all n <= lanes points are valid (may stop at the first invalid one).
   bool all_valid(const float* pts, int n);
+  /// The same for the points the last project_points call left in the batch (its store_batch wrote
+  /// exactly these values back, and lanes past n repeat lane n - 1 as load_batch would): no reload.
+  std::uint32_t check_valid_projected(int n);
+  bool all_valid_projected();
   /// Projects n <= lanes points in place; returns converged bits. first_lane: stop once a lane has
   /// converged, after `extra` more iterations (the lanes converged by then count).
   std::uint32_t project_points(float* pts, int n, bool first_lane, int extra = 0);

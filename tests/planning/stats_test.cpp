@@ -26,8 +26,10 @@ TEST(PlannerStats, EveryCounterListedOnce) {
   EXPECT_EQ(*values.begin(), 1000);
 }
 
-TEST(PlannerStats, NamesCarryTheirValues) {
-  using V = simd::Default;
+namespace {
+using V = simd::Default;
+// The unit sphere with a wall at z = 0 and a gap near x = 1, planned across the wall with seed 3.
+PlanResult plan_through_the_gap(bool measure_cpu_time = false) {
   auto space = std::make_unique<FunctionSpace<V>>(
       std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2},
       [](const V* q) { return simd::abs(q[2]) > V(0.05f) || q[0] > V(0.9f); },
@@ -35,8 +37,13 @@ TEST(PlannerStats, NamesCarryTheirValues) {
   test::constrain_to_unit_sphere(*space);
   PlannerSettings st;
   st.seed = 3;
-  Planner<V> p(std::move(space), st);
-  const PlanResult r = p.plan({0, 0.6, 0.8}, {0, -0.6, -0.8});  // across the wall, through the gap near x = 1
+  st.measure_cpu_time = measure_cpu_time;
+  return Planner<V>(std::move(space), st).plan({0, 0.6, 0.8}, {0, -0.6, -0.8});
+}
+}  // namespace
+
+TEST(PlannerStats, NamesCarryTheirValues) {
+  const PlanResult r = plan_through_the_gap();
   ASSERT_TRUE(r.solved()) << r.reason;
   long extends = -1, validity = -1, edges = -1;
   for_each_counter(r.stats, [&](const char* name, long v) {
@@ -52,19 +59,7 @@ TEST(PlannerStats, NamesCarryTheirValues) {
 
 // measure_cpu_time: the planning interval on the thread CPU clock, next to planning_time_ns; off by default.
 TEST(PlannerStats, CpuTimeOfThePlanningInterval) {
-  using V = simd::Default;
-  auto make = [](bool measure) {
-    auto space = std::make_unique<FunctionSpace<V>>(
-        std::vector<double>{-2, -2, -2}, std::vector<double>{2, 2, 2},
-        [](const V* q) { return simd::abs(q[2]) > V(0.05f) || q[0] > V(0.9f); },
-        [](const double* q) { return std::abs(q[2]) > 0.05 || q[0] > 0.9; });
-    test::constrain_to_unit_sphere(*space);
-    PlannerSettings st;
-    st.seed = 3;
-    st.measure_cpu_time = measure;
-    return Planner<V>(std::move(space), st).plan({0, 0.6, 0.8}, {0, -0.6, -0.8});
-  };
-  const PlanResult off = make(false), on = make(true);
+  const PlanResult off = plan_through_the_gap(false), on = plan_through_the_gap(true);
   ASSERT_TRUE(off.solved() && on.solved());
   EXPECT_EQ(off.planning_cpu_ns, 0);
   EXPECT_GT(on.planning_cpu_ns, 0);

@@ -230,6 +230,18 @@ Transform<V> frame_pose_times(const Model& m, const KinematicsData<V>& kin, int 
   return compose_constant(compose_constant(kin.body_pose[m.frames[frame].body], F), O);
 }
 
+/// frame_pose_times(frame, offset) with the frame's offset (F) and the offset (O) given as constants:
+/// the same products (the lifted offsets, skipped when identities), with the identity tests and the
+/// conversions to the lane scalar done once (8 lanes: 144 -> 93 instructions per call).
+template <class V>
+Transform<V> frame_pose_lifted(const Model& m, const KinematicsData<V>& kin, int frame, const ConstantPose<simd::Scalar<V>>& F,
+                               const ConstantPose<simd::Scalar<V>>& O) {
+  const Transform<V>& body = kin.body_pose[m.frames[frame].body];
+  Transform<V> t = F.identity ? body : compose(body, lift_constant<V>(F));
+  if (!O.identity) t = compose(t, lift_constant<V>(O));
+  return t;
+}
+
 /// The origin of frame_pose_times(frame, F, O) (the same numbers, the sign of a zero aside),
 /// without its rotation when O does not move the origin: only the columns of the body's rotation
 /// along which F moves the origin are read.
@@ -267,7 +279,7 @@ void pose_residual(const Model& m, const Constraint& c, const KinematicsData<V>&
   // The whole pose: the plain products (with ConstantPose's loops the held-orientation residual
   // took more instructions, lpo +3.7% per project() call), of frame_pose_times(c.frame, c.offset)
   // and lift(c.target) with the constants' lane-scalar values and identity flags (precomputed).
-  const Transform<V> H = frame_pose_times(m, kin, c.frame, c.offset);
+  const Transform<V> H = frame_pose_lifted(m, kin, c.frame, pc.frame_offset, pc.offset);
   const Transform<V> T = lift_constant<V>(pc.target);
   Transform<V> rel = H;  // pose of H in the base frame
   Vec3<V> d{V(0), V(0), V(0)};
@@ -404,13 +416,11 @@ void pose_jacobian(const Model& m, const Constraint& c, EvalScratch<V>& s, const
 /// coefficient rows (of M or N) are co[3 t .. 3 t + 2]: a fixed count, so they stay in registers.
 /// Row t's entries are zero in the lanes of inside[t] (the hinge, applied before the store).
 template <int NP, int NR, class V>
-void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData<V>& kin, const EvalCache<V>& k, const V* co,
-                       const simd::Mask<V>* inside, V* J) {
+void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData<V>& kin, const EvalCache<V>& k,
+                       const std::array<V, 18>& cf, const std::array<simd::Mask<V>, 6>& in, V* J) {
+  // cf and in are read in place (fixed indices): a copy into local arrays was a memcpy call per
+  // Jacobian (8 lanes: 76 instructions of 620 here) and stayed in memory anyway.
   const int nd = m.dof_count();
-  std::array<V, 3 * NR> cf;
-  for (int i = 0; i < 3 * NR; ++i) cf[i] = co[i];
-  std::array<simd::Mask<V>, NR> in;
-  for (int t = 0; t < NR; ++t) in[t] = inside[t];
   const V zero = V(0);
   const auto write = [&](const Vec3<V>& l, const Vec3<V>& w, int col) {
     V* out = J + col;
@@ -459,9 +469,9 @@ void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, 
   for (int t = 0; t < nr; ++t) inside[t] = inside_bounds(c, rows[t], k.f[rows[t]]);
   const KinematicsData<V>& kin = *s.kin;
   switch (4 * np + (nr - np)) {
-#define VCMP_POSE_ROWS(P, R)                                                \
-  case 4 * P + R:                                                           \
-    pose_rows_columns<P, P + R>(m, c, kin, k, co.data(), inside.data(), J); \
+#define VCMP_POSE_ROWS(P, R)                                  \
+  case 4 * P + R:                                             \
+    pose_rows_columns<P, P + R>(m, c, kin, k, co, inside, J); \
     break;
     VCMP_POSE_ROWS(0, 1)
     VCMP_POSE_ROWS(0, 2)

@@ -412,6 +412,32 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
 /// set[ci].cols) and their residuals e (nr values). The arithmetic of projection_step on the full
 /// rows with the other rows left out: when those rows are zero in a lane (J and e), every sum there
 /// gains only exact zeros, so the lane's step is the full one.
+template <int NR, class V>
+VCMP_INLINE void dense_reduced_step(int n, const V* e, const V* J, const V& lambda, V* dq) {
+  // The lower triangle of J J^T: entry (i, j) is dot_over_columns(J_i, J_j) over the columns
+  // 0..n-1 in increasing order from zero, as row_dots sums it; all NR (NR + 1) / 2 sums in flight.
+  // The sums are kept in A itself: copying them from a separate array became a memcpy call per row.
+  V A[NR * NR], b[NR];
+  for (int i = 0; i < NR; ++i)
+    for (int j = 0; j <= i; ++j) A[i * NR + j] = V(0);
+  for (int col = 0; col < n; ++col) {
+    V x[NR];
+    for (int i = 0; i < NR; ++i) x[i] = J[i * n + col];
+    for (int i = 0; i < NR; ++i)
+      for (int j = 0; j <= i; ++j) A[i * NR + j] = simd::fma(x[i], x[j], A[i * NR + j]);
+  }
+  for (int i = 0; i < NR; ++i) {
+    A[i * NR + i] = A[i * NR + i] + lambda;
+    b[i] = e[i];
+  }
+  cholesky_solve<NR>(A, b);            // solve_spd's solve of this size
+  for (int col = 0; col < n; ++col) {  // add_transposed from zero: rows in increasing order
+    V a = V(0);
+    for (int i = 0; i < NR; ++i) a = simd::fma(J[i * n + col], b[i], a);
+    dq[col] = a;
+  }
+}
+
 template <class V>
 void reduced_step(const ConstraintSet& set, const ProjectionSettings& st, std::size_t ci, int nr, int n, const V* e, const V* J,
                   ProjectionScratch<V>& s) {
@@ -419,6 +445,25 @@ void reduced_step(const ConstraintSet& set, const ProjectionSettings& st, std::s
   V* A = s.A.data();
   V* b = s.b.data();
   V* dq = s.dq.data();
+  if (static_cast<int>(set[ci].cols.size()) == n) {
+    // Every column (0..n-1, one run): the sums below with fixed row counts, in registers.
+    switch (nr) {
+      case 1:
+        return dense_reduced_step<1>(n, e, J, lambda, dq);
+      case 2:
+        return dense_reduced_step<2>(n, e, J, lambda, dq);
+      case 3:
+        return dense_reduced_step<3>(n, e, J, lambda, dq);
+      case 4:
+        return dense_reduced_step<4>(n, e, J, lambda, dq);
+      case 5:
+        return dense_reduced_step<5>(n, e, J, lambda, dq);
+      case 6:
+        return dense_reduced_step<6>(n, e, J, lambda, dq);
+      default:
+        break;
+    }
+  }
   const std::vector<int>& runs = s.pair_runs[ci * set.size() + ci];
   for (int i = 0; i < nr; ++i) row_dots(J + i * n, J, n, i + 1, runs, A + i * nr);
   for (int i = 0; i < nr; ++i) {

@@ -623,6 +623,39 @@ void reduced_rows_equal_full() {
     EXPECT_GT(converged, 0) << "set " << w;
   }
 }
+// lane_residual(i): the largest residual norm of lane i in the last cycle; for a converged lane
+// that cycle took no step, so it is the residual at the returned configuration (float against the
+// double-precision reference).
+template <class V>
+void lane_residual_is_last_cycle_residual() {
+  const auto& plane = problem(0);
+  const auto sets = reduced_row_sets();
+  const ConstraintSet& set = *sets[1];  // held orientation, narrow rows
+  ProjectionScratch<V> s(set);
+  ProjectionSettings st;
+  st.tolerance = 1e-4;
+  st.damping = 1e-6;
+  st.max_distance = 0;
+  int checked = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const int W = simd::width<V>;
+    auto q = testing::pack<V>(problems::seeds(plane, W, 0.3, 700 + trial), 0);
+    const auto m = project(set, st, q.data(), s);
+    for (int l = 0; l < W; ++l) {
+      if (!((simd::bits<V>(m) >> l) & 1u)) continue;
+      const double r = s.lane_residual(l);
+      EXPECT_LE(r, 1e-4);
+      EXPECT_NEAR(r, max_violation(set, testing::unpack(q, l)), 2e-6) << "trial " << trial << " lane " << l;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 0);
+}
+TEST(Projection, LaneResidualIsTheLastCycleResidual) {
+  lane_residual_is_last_cycle_residual<double>();
+  testing::for_each_lane_width([](auto lanes) { lane_residual_is_last_cycle_residual<typename decltype(lanes)::type>(); });
+}
+
 TEST(Projection, ReducedRowsEqualFullRows) {
   reduced_rows_equal_full<double>();
   testing::for_each_lane_width([](auto lanes) { reduced_rows_equal_full<typename decltype(lanes)::type>(); });

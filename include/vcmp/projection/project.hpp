@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -100,10 +101,13 @@ class ProjectionScratch {
   std::vector<std::array<simd::Scalar<V>, 6>> centre_mid;
   std::vector<Constraint> centred;
   // Statistics of the last project() call.
-  int iterations = 0;                 // cycles run
-  int jacobians = 0;                  // Jacobian evaluations (full steps), cyclic mode
-  std::uint32_t diverged = 0;         // lanes stopped by the distance guard (bit i = lane i)
-  std::vector<double> lane_residual;  // per lane, largest constraint residual norm seen in the last cycle
+  int iterations = 0;          // cycles run
+  int jacobians = 0;           // Jacobian evaluations (full steps), cyclic mode
+  std::uint32_t diverged = 0;  // lanes stopped by the distance guard (bit i = lane i)
+  V worst_squared = V(0);      // per lane, the largest squared constraint residual norm seen in the last cycle
+  /// Lane i's largest constraint residual norm seen in the last cycle (computed when asked: one
+  /// double sqrt per lane was ~60 of the ~750 instructions of a planner call at 8 lanes).
+  double lane_residual(int i) const { return std::sqrt(static_cast<double>(simd::lane(worst_squared, i))); }
 };
 
 template <class V>

@@ -196,7 +196,6 @@ ProjectionScratch<V>::ProjectionScratch(const ConstraintSet& set) : eval(set) {
   };
   for (const auto& c : set.constraints()) all_bodies.push_back(covers(c.bodies));
   union_all_bodies = covers(union_bodies);
-  lane_residual.assign(simd::width<V>, 0.0);
   const std::size_t m = set.size();
   pair_cols.resize(m * m);
   for (std::size_t a = 0; a < m; ++a)
@@ -656,7 +655,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
     if (mode == ProjectMode::FirstLane && simd::any(converged)) break;
   }
   s.diverged = diverged;
-  for (int i = 0; i < simd::width<V>; ++i) s.lane_residual[i] = std::sqrt(static_cast<double>(simd::lane(worst, i)));
+  s.worst_squared = worst;
   (void)S(0);
   return converged;
 }

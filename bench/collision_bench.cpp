@@ -11,6 +11,12 @@
 //   fk/<lanes>: forward kinematics + all sphere centres; fk_only/<lanes>: body poses only (what the
 //     checker itself computes before placing spheres on demand).
 //   motion/<scene>/<lanes>: motion_valid of collision-free 1-rad edges at 64 checks per radian.
+//   plan/plane/<configs>/<lanes>: the batches the planner checks on the 65 published plane problems
+//     (recorded once per width by planning each problem with seed 1, simplify=false, through a space
+//     that forwards to the problem's own): "as_planned" repeats each call as the planner made it
+//     (valid() or all_valid(), with its early exit), "valid" calls valid() on every batch, "free" on the
+//     batches whose lanes are all collision-free. Coherent lanes (points along one edge, perturbations
+//     of one point) in small-cube scenes, unlike the random batches above.
 #include <benchmark/benchmark.h>
 
 #include <bit>
@@ -22,8 +28,10 @@
 #include <vector>
 
 #include "vcmp/collision/checker.hpp"
+#include "vcmp/io/problem.hpp"
 #include "vcmp/io/robot_loader.hpp"
 #include "vcmp/io/scene.hpp"
+#include "vcmp/planning/planner.hpp"
 
 namespace {
 
@@ -285,6 +293,113 @@ void bm_motion(benchmark::State& st, std::string name) {
   st.counters["edges"] = static_cast<double>(edges.size());
 }
 
+// A space that forwards to a problem's RobotSpace and records every batch it is asked to check.
+template <class V>
+struct Recorded {
+  std::vector<std::vector<V>> q;
+  std::vector<char> all;  // all_valid() (1) or valid() (0)
+};
+template <class V>
+class RecordingSpace final : public planning::Space<V> {
+ public:
+  RecordingSpace(std::unique_ptr<planning::Space<V>> inner, Recorded<V>& rec) : in_(std::move(inner)), rec_(rec) {}
+  int dof() const override { return in_->dof(); }
+  std::string violation(const double* q) override { return in_->violation(q); }
+  std::string invalidity(const double* q) override { return in_->invalidity(q); }
+  std::string constraint_violation(const double* q) override { return in_->constraint_violation(q); }
+  double residual(const double* q) override { return in_->residual(q); }
+  double lower(int j) const override { return in_->lower(j); }
+  double upper(int j) const override { return in_->upper(j); }
+  bool constrained() const override { return in_->constrained(); }
+  simd::Mask<V> valid(const V* q) override {
+    record(q, 0);
+    return in_->valid(q);
+  }
+  bool all_valid(const V* q) override {
+    record(q, 1);
+    return in_->all_valid(q);
+  }
+  simd::Mask<V> project(V* q, bool first_lane) override { return in_->project(q, first_lane); }
+  simd::Mask<V> certainly_on_manifold(const V* q) override { return in_->certainly_on_manifold(q); }
+  bool tangent_project(const float* q, float* d, int count) override { return in_->tangent_project(q, d, count); }
+  int projection_iterations() const override { return in_->projection_iterations(); }
+  std::unique_ptr<planning::Space<V>> clone() const override { return std::make_unique<RecordingSpace>(in_->clone(), rec_); }
+
+ private:
+  void record(const V* q, char all) {
+    rec_.q.emplace_back(q, q + in_->dof());
+    rec_.all.push_back(all);
+  }
+  std::unique_ptr<planning::Space<V>> in_;
+  Recorded<V>& rec_;
+};
+
+// The plane problems (loaded as `vcmp bench --suite plane` loads them) and the batches the planner
+// checks on each (seed 1, simplify=false).
+struct PlaneBatches {
+  std::vector<std::shared_ptr<const Problem>> problems;
+  std::vector<int> problem;  // per batch
+};
+template <class V>
+struct PlaneRecord {
+  PlaneBatches meta;
+  Recorded<V> rec;
+};
+template <class V>
+const PlaneRecord<V>& plane_record() {
+  static const PlaneRecord<V> out = [] {
+    PlaneRecord<V> r;
+    const std::string file = kShared + "/benchmarks/mcvamp/plane_problems_sample.json";
+    std::ifstream in(file);
+    const std::size_t n = nlohmann::json::parse(in).size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const nlohmann::json doc{{"import", {{"format", "mcvamp-plane"}, {"problems", file}, {"index", i}, {"keep_orientation", false}}}};
+      auto p = std::make_shared<const Problem>(load_problem_string(doc.dump(), file, ".", {"simplify=false"}));
+      auto s = p->settings;
+      s.seed = 1;
+      s.time_limit = 10.0;
+      planning::Planner<V> pl(std::make_unique<RecordingSpace<V>>(p->space<V>(), r.rec), s);
+      pl.plan(p->start, p->goal);
+      r.meta.problem.resize(r.rec.q.size(), static_cast<int>(r.meta.problems.size()));
+      r.meta.problems.push_back(std::move(p));
+    }
+    return r;
+  }();
+  return out;
+}
+
+template <class V>
+void bm_plane(benchmark::State& st, std::string mode) {
+  const PlaneRecord<V>& R = plane_record<V>();
+  std::vector<std::unique_ptr<CollisionScratch<V>>> scratch;
+  for (const auto& p : R.meta.problems) scratch.push_back(std::make_unique<CollisionScratch<V>>(*p->collision));
+  // (batch, all_valid) in recorded order.
+  std::vector<std::pair<int, bool>> calls;
+  for (std::size_t b = 0; b < R.rec.q.size(); ++b) {
+    const CollisionModel& cm = *R.meta.problems[R.meta.problem[b]]->collision;
+    if (mode == "as_planned") calls.emplace_back(static_cast<int>(b), R.rec.all[b] != 0);
+    if (mode == "valid") calls.emplace_back(static_cast<int>(b), false);
+    if (mode == "free" && simd::all(cm.valid(R.rec.q[b].data(), *scratch[R.meta.problem[b]])))
+      calls.emplace_back(static_cast<int>(b), false);
+  }
+  std::size_t valid = 0, k = 0;
+  for (auto _ : st) {
+    const auto [b, all] = calls[k];
+    const int p = R.meta.problem[b];
+    const CollisionModel& cm = *R.meta.problems[p]->collision;
+    if (all)
+      valid += cm.all_valid(R.rec.q[b].data(), *scratch[p]);
+    else
+      valid += std::popcount(simd::bits<V>(cm.valid(R.rec.q[b].data(), *scratch[p])));
+    benchmark::DoNotOptimize(valid);
+    if (++k == calls.size()) k = 0;
+  }
+  set_counters<V>(st);
+  st.counters["batches"] = static_cast<double>(calls.size());
+  if (mode != "as_planned")
+    st.counters["valid_fraction"] = static_cast<double>(valid) / (static_cast<double>(st.iterations()) * simd::width<V>);
+}
+
 template <class V>
 void register_width(const std::string& w) {
   const std::vector<std::pair<std::string, std::vector<std::string>>> cases{{"empty", {"random"}},
@@ -303,6 +418,8 @@ void register_width(const std::string& w) {
   benchmark::RegisterBenchmark(("fk_only/" + w).c_str(), bm_fk<V>, false);
   for (const char* name : {"empty", "maze_pen", "sphere_cage"})
     benchmark::RegisterBenchmark(("motion/" + std::string(name) + "/" + w).c_str(), bm_motion<V>, std::string(name));
+  for (const char* mode : {"as_planned", "valid", "free"})
+    benchmark::RegisterBenchmark(("plan/plane/" + std::string(mode) + "/" + w).c_str(), bm_plane<V>, std::string(mode));
 }
 
 const bool registered = [] {

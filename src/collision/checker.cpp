@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -12,6 +13,10 @@
 #include <set>
 #include <sstream>
 #include <tuple>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 namespace vcmp {
 namespace collision {
@@ -69,6 +74,12 @@ constexpr double kFloatMargin = 2e-6;
 // overlapping ones (the maze's walls over its plank, the sphere cage) leaves of 3-13. kNodeCost was
 // measured (interleaved microbench A/B, 3, 4, 5 against fixed leaves of 4 and 8).
 constexpr int kLeafMin = 2, kLeafMax = 16;
+// Flat environments (PackedEnvironment::flat): at most kFlatObstacles obstacles, each with no box
+// side longer than kFlatSide. Scattered small obstacles (the plane problems' cubes): a query box
+// reaches most BVH nodes on some lane, and the scan of every obstacle box against the lanes' union
+// box costs less than the per-lane node tests. Large obstacles (the maze's walls): the per-lane
+// node tests prune more than the union box.
+constexpr double kFlatSide = 0.2;
 constexpr double kNodeCost = 4.0, kQuerySize = 0.1;
 
 template <class M>
@@ -182,6 +193,19 @@ std::shared_ptr<const PackedEnvironment> pack_environment(const Environment& env
     items.push_back(it);
   }
   if (!items.empty()) build_bvh(env, items, 0, static_cast<int>(items.size()), *out);
+  const int n = static_cast<int>(out->obstacles.size());
+  bool small = true;
+  for (const Item& it : items) small = small && std::max({it.hi.x - it.lo.x, it.hi.y - it.lo.y, it.hi.z - it.lo.z}) <= kFlatSide;
+  if (n > 0 && n <= PackedEnvironment::kFlatObstacles && small) {
+    constexpr int C = PackedEnvironment::kFlatChunk;
+    const float inf = std::numeric_limits<float>::infinity();
+    for (int k = 0; k < 6; ++k) out->flat[k].assign((n + C - 1) / C * C, k < 3 ? inf : -inf);
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        out->flat[k][i] = out->obstacles[i].lo[k];
+        out->flat[k + 3][i] = out->obstacles[i].hi[k];
+      }
+  }
   return out;
 }
 
@@ -774,6 +798,77 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
   return out;
 }
 
+// Bit i set where lane i of the mask is set (simd::bits without the store and loop).
+template <class V>
+inline std::uint32_t lane_bits(const simd::Mask<V>& m) {
+  if constexpr (simd::is_scalar<V>) {
+    return m ? 1u : 0u;
+#if defined(__AVX512F__)
+  } else if constexpr (std::is_same_v<V, simd::Lanes<16>>) {
+    return static_cast<std::uint32_t>(static_cast<__mmask16>(m));
+#endif
+#if defined(__AVX2__)
+  } else if constexpr (std::is_same_v<V, simd::Lanes<8>>) {
+    return static_cast<std::uint32_t>(_mm256_movemask_ps(static_cast<__m256>(m)));
+#endif
+  } else {
+    return simd::bits<V>(m);
+  }
+}
+
+// Smallest / largest lane (the lanes hold finite values or infinities). The AVX-512 forms are the
+// zero-masked intrinsics with a full mask: GCC 12's unmasked ones warn (its _mm512_undefined_ps).
+template <class V>
+inline float lane_min(const V& v) {
+  if constexpr (simd::is_scalar<V>) {
+    return v;
+#if defined(__AVX512F__)
+  } else if constexpr (std::is_same_v<V, simd::Lanes<16>>) {
+    const __m512 x = static_cast<__m512>(v);
+    const __m512 h = _mm512_maskz_min_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));  // 256-bit halves swapped
+    const __m512 q = _mm512_maskz_min_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));  // 128-bit quarters
+    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
+    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+#if defined(__AVX2__)
+  } else if constexpr (std::is_same_v<V, simd::Lanes<8>>) {
+    const __m256 x = static_cast<__m256>(v);
+    __m128 m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+  } else {
+    float r = simd::lane(v, 0);
+    for (int i = 1; i < simd::width<V>; ++i) r = std::min(r, simd::lane(v, i));
+    return r;
+  }
+}
+template <class V>
+inline float lane_max(const V& v) {
+  if constexpr (simd::is_scalar<V>) {
+    return v;
+#if defined(__AVX512F__)
+  } else if constexpr (std::is_same_v<V, simd::Lanes<16>>) {
+    const __m512 x = static_cast<__m512>(v);
+    const __m512 h = _mm512_maskz_max_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));  // 256-bit halves swapped
+    const __m512 q = _mm512_maskz_max_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));  // 128-bit quarters
+    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+#if defined(__AVX2__)
+  } else if constexpr (std::is_same_v<V, simd::Lanes<8>>) {
+    const __m256 x = static_cast<__m256>(v);
+    __m128 m = _mm_max_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+  } else {
+    return simd::reduce_max(v);
+  }
+}
+
 template <class V>
 inline Vec3<V> place(const Transform<V>& t, float x, float y, float z) {
   return apply(t, Vec3<V>{V(x), V(y), V(z)});
@@ -996,6 +1091,39 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
                   V(static_cast<float>(kBoxPad));
       const V lox = bc.x - half[0], loy = bc.y - half[1], loz = bc.z - half[2];
       const V hix = bc.x + half[0], hiy = bc.y + half[1], hiz = bc.z + half[2];
+      // Obstacle k whose box touches some lane's link box (on lanes `alive`): true when checking can stop.
+      auto obstacle = [&](int k) __attribute__((always_inline)) {
+        const collision::PackedObstacle& o = E.obstacles[k];
+        M hb = mask_and(collision::boxes_touch(o.lo, o.hi, lox, loy, loz, hix, hiy, hiz), alive);
+        if (!simd::any(hb)) return false;
+        if (L.ball_cull) {
+          hb = mask_and(collision::ball_hits(o, s.lx[l], s.ly[l], s.lz[l], L.radius), hb);
+          if (!simd::any(hb)) return false;
+        }
+        place_groups(l, L);
+        return dispatch(o, L, hb);
+      };
+      if (!E.flat[0].empty()) {
+        // A flat environment: the obstacles' boxes, W at a time, against the union of the live
+        // lanes' link boxes (it contains every lane's box: an obstacle it misses touches no lane's
+        // box), then the lane tests of the obstacles it reaches.
+        const V inf(std::numeric_limits<float>::infinity());
+        const V ulx(lane_min(simd::select(alive, lox, inf))), uly(lane_min(simd::select(alive, loy, inf))),
+            ulz(lane_min(simd::select(alive, loz, inf)));
+        const V uhx(lane_max(simd::select(alive, hix, -inf))), uhy(lane_max(simd::select(alive, hiy, -inf))),
+            uhz(lane_max(simd::select(alive, hiz, -inf)));
+        const int n = static_cast<int>(E.flat[0].size());
+        constexpr int W = simd::width<V>;
+        for (int c = 0; c < n; c += W) {
+          const M mx = mask_and(simd::load<V>(E.flat[3].data() + c) >= ulx, simd::load<V>(E.flat[0].data() + c) <= uhx);
+          const M my = mask_and(simd::load<V>(E.flat[4].data() + c) >= uly, simd::load<V>(E.flat[1].data() + c) <= uhy);
+          const M mz = mask_and(simd::load<V>(E.flat[5].data() + c) >= ulz, simd::load<V>(E.flat[2].data() + c) <= uhz);
+          const M m = mask_and(mx, mask_and(my, mz));
+          for (std::uint32_t b = lane_bits<V>(m); b != 0; b &= b - 1)
+            if (obstacle(c + std::countr_zero(b))) return alive;
+        }
+        continue;
+      }
       int sp = 0;
       stack[sp++] = 0;
       while (sp > 0) {
@@ -1007,17 +1135,8 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
           stack[sp++] = ni + 1;
           continue;
         }
-        for (int k = n.first; k < n.first + n.count; ++k) {
-          const collision::PackedObstacle& o = E.obstacles[k];
-          M hb = mask_and(collision::boxes_touch(o.lo, o.hi, lox, loy, loz, hix, hiy, hiz), alive);
-          if (!simd::any(hb)) continue;
-          if (L.ball_cull) {
-            hb = mask_and(collision::ball_hits(o, s.lx[l], s.ly[l], s.lz[l], L.radius), hb);
-            if (!simd::any(hb)) continue;
-          }
-          place_groups(l, L);
-          if (dispatch(o, L, hb)) return alive;
-        }
+        for (int k = n.first; k < n.first + n.count; ++k)
+          if (obstacle(k)) return alive;
       }
     }
   }

@@ -70,6 +70,12 @@ struct Node {  // BVH node: a box (centre, half size; also as corners); leaves h
 struct PackedEnvironment {
   std::vector<PackedObstacle> obstacles;
   std::vector<Node> nodes;  // empty for an empty environment
+  // Flat environments (at most kFlatObstacles small obstacles, see checker.cpp): the obstacles'
+  // boxes (lo x, y, z, hi x, y, z) in obstacle order, padded to a multiple of kFlatChunk with empty
+  // boxes. The checker scans them against a link's union box over the lanes instead of traversing
+  // the BVH. Empty otherwise.
+  std::vector<float> flat[6];
+  static constexpr int kFlatObstacles = 256, kFlatChunk = 16;
 };
 struct PackedLink {
   std::string name;

@@ -3,6 +3,7 @@
 // templates over the lane type, so `double` also works as a one-lane scalar reference.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -304,11 +305,59 @@ inline Scalar<V> reduce_add(const V& a) {
   else
     return xsimd::hadd(a);
 }
+// Smallest / largest lane. The AVX-512 forms use the zero-masked intrinsics with a full mask
+// (GCC 12 warns on the unmasked ones: its _mm512_undefined_ps).
+template <class V>
+inline Scalar<V> reduce_min(const V& a) {
+  if constexpr (is_scalar<V>) {
+    return a;
+#if defined(__AVX512F__)
+  } else if constexpr (std::is_same_v<V, Lanes<16>>) {
+    const __m512 x = static_cast<__m512>(a);
+    const __m512 h = _mm512_maskz_min_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));  // 256-bit halves swapped
+    const __m512 q = _mm512_maskz_min_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));  // 128-bit quarters
+    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
+    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+#if defined(__AVX2__)
+  } else if constexpr (std::is_same_v<V, Lanes<8>>) {
+    const __m256 x = static_cast<__m256>(a);
+    __m128 m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+  } else {
+    Scalar<V> r = lane(a, 0);
+    for (int i = 1; i < width<V>; ++i) r = std::min(r, lane(a, i));
+    return r;
+  }
+}
 template <class V>
 inline Scalar<V> reduce_max(const V& a) {
-  Scalar<V> m = lane(a, 0);
-  for (int i = 1; i < width<V>; ++i) m = std::max(m, lane(a, i));
-  return m;
+  if constexpr (is_scalar<V>) {
+    return a;
+#if defined(__AVX512F__)
+  } else if constexpr (std::is_same_v<V, Lanes<16>>) {
+    const __m512 x = static_cast<__m512>(a);
+    const __m512 h = _mm512_maskz_max_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));
+    const __m512 q = _mm512_maskz_max_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));
+    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+#if defined(__AVX2__)
+  } else if constexpr (std::is_same_v<V, Lanes<8>>) {
+    const __m256 x = static_cast<__m256>(a);
+    __m128 m = _mm_max_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+#endif
+  } else {
+    Scalar<V> r = lane(a, 0);
+    for (int i = 1; i < width<V>; ++i) r = std::max(r, lane(a, i));
+    return r;
+  }
 }
 
 // ---- masks ------------------------------------------------------------------------------
@@ -352,6 +401,14 @@ template <class V>
 inline std::uint32_t bits(const Mask<V>& m) {
   if constexpr (is_scalar<V>) {
     return m ? 1u : 0u;
+#if defined(__AVX512F__)
+  } else if constexpr (std::is_same_v<V, Lanes<16>>) {
+    return static_cast<std::uint32_t>(static_cast<__mmask16>(m));
+#endif
+#if defined(__AVX2__)
+  } else if constexpr (std::is_same_v<V, Lanes<8>>) {
+    return static_cast<std::uint32_t>(_mm256_movemask_ps(static_cast<__m256>(m)));
+#endif
   } else {
     constexpr int n = width<V>;
     alignas(64) bool buf[n];

@@ -14,10 +14,6 @@
 #include <sstream>
 #include <tuple>
 
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
-
 namespace vcmp {
 namespace collision {
 
@@ -798,77 +794,6 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
   return out;
 }
 
-// Bit i set where lane i of the mask is set (simd::bits without the store and loop).
-template <class V>
-inline std::uint32_t lane_bits(const simd::Mask<V>& m) {
-  if constexpr (simd::is_scalar<V>) {
-    return m ? 1u : 0u;
-#if defined(__AVX512F__)
-  } else if constexpr (std::is_same_v<V, simd::Lanes<16>>) {
-    return static_cast<std::uint32_t>(static_cast<__mmask16>(m));
-#endif
-#if defined(__AVX2__)
-  } else if constexpr (std::is_same_v<V, simd::Lanes<8>>) {
-    return static_cast<std::uint32_t>(_mm256_movemask_ps(static_cast<__m256>(m)));
-#endif
-  } else {
-    return simd::bits<V>(m);
-  }
-}
-
-// Smallest / largest lane (the lanes hold finite values or infinities). The AVX-512 forms are the
-// zero-masked intrinsics with a full mask: GCC 12's unmasked ones warn (its _mm512_undefined_ps).
-template <class V>
-inline float lane_min(const V& v) {
-  if constexpr (simd::is_scalar<V>) {
-    return v;
-#if defined(__AVX512F__)
-  } else if constexpr (std::is_same_v<V, simd::Lanes<16>>) {
-    const __m512 x = static_cast<__m512>(v);
-    const __m512 h = _mm512_maskz_min_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));  // 256-bit halves swapped
-    const __m512 q = _mm512_maskz_min_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));  // 128-bit quarters
-    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
-    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
-#endif
-#if defined(__AVX2__)
-  } else if constexpr (std::is_same_v<V, simd::Lanes<8>>) {
-    const __m256 x = static_cast<__m256>(v);
-    __m128 m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
-    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
-#endif
-  } else {
-    float r = simd::lane(v, 0);
-    for (int i = 1; i < simd::width<V>; ++i) r = std::min(r, simd::lane(v, i));
-    return r;
-  }
-}
-template <class V>
-inline float lane_max(const V& v) {
-  if constexpr (simd::is_scalar<V>) {
-    return v;
-#if defined(__AVX512F__)
-  } else if constexpr (std::is_same_v<V, simd::Lanes<16>>) {
-    const __m512 x = static_cast<__m512>(v);
-    const __m512 h = _mm512_maskz_max_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));  // 256-bit halves swapped
-    const __m512 q = _mm512_maskz_max_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));  // 128-bit quarters
-    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
-    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
-#endif
-#if defined(__AVX2__)
-  } else if constexpr (std::is_same_v<V, simd::Lanes<8>>) {
-    const __m256 x = static_cast<__m256>(v);
-    __m128 m = _mm_max_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
-    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
-#endif
-  } else {
-    return simd::reduce_max(v);
-  }
-}
-
 template <class V>
 inline Vec3<V> place(const Transform<V>& t, float x, float y, float z) {
   return apply(t, Vec3<V>{V(x), V(y), V(z)});
@@ -1108,10 +1033,10 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
         // lanes' link boxes (it contains every lane's box: an obstacle it misses touches no lane's
         // box), then the lane tests of the obstacles it reaches.
         const V inf(std::numeric_limits<float>::infinity());
-        const V ulx(lane_min(simd::select(alive, lox, inf))), uly(lane_min(simd::select(alive, loy, inf))),
-            ulz(lane_min(simd::select(alive, loz, inf)));
-        const V uhx(lane_max(simd::select(alive, hix, -inf))), uhy(lane_max(simd::select(alive, hiy, -inf))),
-            uhz(lane_max(simd::select(alive, hiz, -inf)));
+        const V ulx(simd::reduce_min(simd::select(alive, lox, inf))), uly(simd::reduce_min(simd::select(alive, loy, inf))),
+            ulz(simd::reduce_min(simd::select(alive, loz, inf)));
+        const V uhx(simd::reduce_max(simd::select(alive, hix, -inf))), uhy(simd::reduce_max(simd::select(alive, hiy, -inf))),
+            uhz(simd::reduce_max(simd::select(alive, hiz, -inf)));
         const int n = static_cast<int>(E.flat[0].size());
         constexpr int W = simd::width<V>;
         for (int c = 0; c < n; c += W) {
@@ -1119,7 +1044,7 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
           const M my = mask_and(simd::load<V>(E.flat[4].data() + c) >= uly, simd::load<V>(E.flat[1].data() + c) <= uhy);
           const M mz = mask_and(simd::load<V>(E.flat[5].data() + c) >= ulz, simd::load<V>(E.flat[2].data() + c) <= uhz);
           const M m = mask_and(mx, mask_and(my, mz));
-          for (std::uint32_t b = lane_bits<V>(m); b != 0; b &= b - 1)
+          for (std::uint32_t b = simd::bits<V>(m); b != 0; b &= b - 1)
             if (obstacle(c + std::countr_zero(b))) return alive;
         }
         continue;

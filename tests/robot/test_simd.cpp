@@ -112,6 +112,23 @@ void check_masks() {
   EXPECT_EQ(simd::lane(v, n - 1), 2.5f);
   EXPECT_EQ(simd::reduce_add(v), 2.5f);
   EXPECT_EQ(simd::reduce_max(v), 2.5f);
+  // Every lane pattern of bits, and the smallest / largest lane wherever it is (infinities included).
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> u(-5, 5);
+  for (int it = 0; it < 500; ++it) {
+    std::vector<float> a(16);
+    for (float& x : a) x = u(rng);
+    if (it % 7 == 0) a[it % n] = std::numeric_limits<float>::infinity();
+    if (it % 11 == 0) a[(it / 11) % n] = -std::numeric_limits<float>::infinity();
+    const V va = from<V>(a, 0);
+    float lo = a[0], hi = a[0];
+    std::uint32_t want = 0;
+    for (int l = 0; l < n; ++l) lo = std::min(lo, a[l]), hi = std::max(hi, a[l]), want |= (a[l] > 0 ? 1u : 0u) << l;
+    EXPECT_EQ(simd::reduce_min(va), lo);
+    EXPECT_EQ(simd::reduce_max(va), hi);
+    EXPECT_EQ(simd::bits<V>(va > V(0.0f)), want);
+    EXPECT_EQ(simd::bits<V>(simd::from_bits<V>(want)), want);
+  }
 }
 
 template <class V>

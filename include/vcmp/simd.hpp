@@ -305,59 +305,52 @@ inline Scalar<V> reduce_add(const V& a) {
   else
     return xsimd::hadd(a);
 }
-// Smallest / largest lane. The AVX-512 forms use the zero-masked intrinsics with a full mask
-// (GCC 12 warns on the unmasked ones: its _mm512_undefined_ps).
-template <class V>
-inline Scalar<V> reduce_min(const V& a) {
+namespace detail {
+#if defined(__AVX2__)
+template <bool Max>
+inline __m128 extreme4(__m128 x, __m128 y) {
+  return Max ? _mm_max_ps(x, y) : _mm_min_ps(x, y);
+}
+template <bool Max>
+inline float extreme_of4(__m128 m) {
+  m = extreme4<Max>(m, _mm_movehl_ps(m, m));
+  return _mm_cvtss_f32(extreme4<Max>(m, _mm_shuffle_ps(m, m, 1)));
+}
+#endif
+// The largest (Max) or smallest lane. The AVX-512 form uses the zero-masked intrinsics with a full
+// mask (GCC 12 warns on the unmasked ones: its _mm512_undefined_ps).
+template <bool Max, class V>
+inline Scalar<V> reduce_extreme(const V& a) {
   if constexpr (is_scalar<V>) {
     return a;
 #if defined(__AVX512F__)
   } else if constexpr (std::is_same_v<V, Lanes<16>>) {
+    auto op = [](__m512 u, __m512 v) { return Max ? _mm512_maskz_max_ps(0xFFFF, u, v) : _mm512_maskz_min_ps(0xFFFF, u, v); };
     const __m512 x = static_cast<__m512>(a);
-    const __m512 h = _mm512_maskz_min_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));  // 256-bit halves swapped
-    const __m512 q = _mm512_maskz_min_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));  // 128-bit quarters
-    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
-    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
+    const __m512 h = op(x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));  // 256-bit halves swapped
+    const __m512 q = op(h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));  // 128-bit quarters
+    return extreme_of4<Max>(_mm512_maskz_extractf32x4_ps(0xF, q, 0));
 #endif
 #if defined(__AVX2__)
   } else if constexpr (std::is_same_v<V, Lanes<8>>) {
     const __m256 x = static_cast<__m256>(a);
-    __m128 m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
-    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_min_ss(m, _mm_shuffle_ps(m, m, 1)));
+    return extreme_of4<Max>(extreme4<Max>(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1)));
 #endif
   } else {
     Scalar<V> r = lane(a, 0);
-    for (int i = 1; i < width<V>; ++i) r = std::min(r, lane(a, i));
+    for (int i = 1; i < width<V>; ++i) r = Max ? std::max(r, lane(a, i)) : std::min(r, lane(a, i));
     return r;
   }
 }
+}  // namespace detail
+/// Smallest / largest lane.
+template <class V>
+inline Scalar<V> reduce_min(const V& a) {
+  return detail::reduce_extreme<false>(a);
+}
 template <class V>
 inline Scalar<V> reduce_max(const V& a) {
-  if constexpr (is_scalar<V>) {
-    return a;
-#if defined(__AVX512F__)
-  } else if constexpr (std::is_same_v<V, Lanes<16>>) {
-    const __m512 x = static_cast<__m512>(a);
-    const __m512 h = _mm512_maskz_max_ps(0xFFFF, x, _mm512_maskz_shuffle_f32x4(0xFFFF, x, x, 0x4E));
-    const __m512 q = _mm512_maskz_max_ps(0xFFFF, h, _mm512_maskz_shuffle_f32x4(0xFFFF, h, h, 0xB1));
-    __m128 m = _mm512_maskz_extractf32x4_ps(0xF, q, 0);
-    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
-#endif
-#if defined(__AVX2__)
-  } else if constexpr (std::is_same_v<V, Lanes<8>>) {
-    const __m256 x = static_cast<__m256>(a);
-    __m128 m = _mm_max_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
-    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
-    return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
-#endif
-  } else {
-    Scalar<V> r = lane(a, 0);
-    for (int i = 1; i < width<V>; ++i) r = std::max(r, lane(a, i));
-    return r;
-  }
+  return detail::reduce_extreme<true>(a);
 }
 
 // ---- masks ------------------------------------------------------------------------------

@@ -20,6 +20,7 @@
 #include <benchmark/benchmark.h>
 
 #include <bit>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -400,6 +401,13 @@ void bm_plane(benchmark::State& st, std::string mode) {
     st.counters["valid_fraction"] = static_cast<double>(valid) / (static_cast<double>(st.iterations()) * simd::width<V>);
 }
 
+// VCMP_BENCH_ITERATIONS=n: every benchmark runs exactly n iterations (callgrind counts independent of
+// the machine's speed: the same batches in the same order).
+benchmark::internal::Benchmark* fixed(benchmark::internal::Benchmark* b) {
+  if (const char* n = std::getenv("VCMP_BENCH_ITERATIONS")) b->Iterations(std::atoll(n));
+  return b;
+}
+
 template <class V>
 void register_width(const std::string& w) {
   const std::vector<std::pair<std::string, std::vector<std::string>>> cases{{"empty", {"random"}},
@@ -411,15 +419,15 @@ void register_width(const std::string& w) {
                                                                             {"sphere_cage", {"random", "free"}}};
   for (const auto& [name, dists] : cases)
     for (const auto& d : dists) {
-      benchmark::RegisterBenchmark(("valid/" + name + "/" + d + "/" + w).c_str(), bm_valid<V>, name, d);
-      benchmark::RegisterBenchmark(("brute/" + name + "/" + d + "/" + w).c_str(), bm_brute<V>, name, d);
+      fixed(benchmark::RegisterBenchmark(("valid/" + name + "/" + d + "/" + w).c_str(), bm_valid<V>, name, d));
+      fixed(benchmark::RegisterBenchmark(("brute/" + name + "/" + d + "/" + w).c_str(), bm_brute<V>, name, d));
     }
-  benchmark::RegisterBenchmark(("fk/" + w).c_str(), bm_fk<V>, true);
-  benchmark::RegisterBenchmark(("fk_only/" + w).c_str(), bm_fk<V>, false);
+  fixed(benchmark::RegisterBenchmark(("fk/" + w).c_str(), bm_fk<V>, true));
+  fixed(benchmark::RegisterBenchmark(("fk_only/" + w).c_str(), bm_fk<V>, false));
   for (const char* name : {"empty", "maze_pen", "sphere_cage"})
-    benchmark::RegisterBenchmark(("motion/" + std::string(name) + "/" + w).c_str(), bm_motion<V>, std::string(name));
+    fixed(benchmark::RegisterBenchmark(("motion/" + std::string(name) + "/" + w).c_str(), bm_motion<V>, std::string(name)));
   for (const char* mode : {"as_planned", "valid", "free"})
-    benchmark::RegisterBenchmark(("plan/plane/" + std::string(mode) + "/" + w).c_str(), bm_plane<V>, std::string(mode));
+    fixed(benchmark::RegisterBenchmark(("plan/plane/" + std::string(mode) + "/" + w).c_str(), bm_plane<V>, std::string(mode)));
 }
 
 const bool registered = [] {

@@ -917,6 +917,13 @@ CollisionModel CollisionModel::with_environment(std::shared_ptr<const Environmen
 
 template <class V>
 simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool stop_at_first) const {
+  // Two instantiations: the flat scan and the BVH traversal compile separately (one body with both
+  // made GCC's code for the BVH path ~3% more instructions).
+  return packed_env_->flat[0].empty() ? check_scene<V, false>(q, s, stop_at_first) : check_scene<V, true>(q, s, stop_at_first);
+}
+
+template <class V, bool Flat>
+simd::Mask<V> CollisionModel::check_scene(const V* q, CollisionScratch<V>& s, bool stop_at_first) const {
   using M = simd::Mask<V>;
   const PackedRobot& R = *robot_;
   const PackedEnvironment& E = *packed_env_;
@@ -989,6 +996,11 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
     auto dispatch = [&](const collision::PackedObstacle& o, const PackedLink& L, const M& hb) {
       return collision::with_kind(o, [&]<ShapeKind K, bool A>() { return spheres_vs.template operator()<K, A>(o, L, hb); });
     };
+    // The flat scan's loop runs faster with the sphere tests out of line (GCC 12: fewer registers
+    // spilled around the scan), the BVH traversal with them inline.
+    auto dispatch_outlined = [&](const collision::PackedObstacle& o, const PackedLink& L, const M& hb) __attribute__((noinline)) {
+      return dispatch(o, L, hb);
+    };
     auto place_groups = [&](int l, const PackedLink& L) {
       if (s.groups_placed[l]) return;
       s.groups_placed[l] = 1;
@@ -1026,9 +1038,12 @@ simd::Mask<V> CollisionModel::check(const V* q, CollisionScratch<V>& s, bool sto
           if (!simd::any(hb)) return false;
         }
         place_groups(l, L);
-        return dispatch(o, L, hb);
+        if constexpr (Flat)
+          return dispatch_outlined(o, L, hb);
+        else
+          return dispatch(o, L, hb);
       };
-      if (!E.flat[0].empty()) {
+      if constexpr (Flat) {
         // A flat environment: the obstacles' boxes, W at a time, against the union of the live
         // lanes' link boxes (it contains every lane's box: an obstacle it misses touches no lane's
         // box), then the lane tests of the obstacles it reaches.

@@ -193,6 +193,8 @@ class CollisionModel {
  private:
   template <class V>
   simd::Mask<V> check(const V* q, CollisionScratch<V>& s, bool stop_at_first) const;
+  template <class V, bool Flat>  // Flat: the environment is scanned (PackedEnvironment::flat), not traversed
+  simd::Mask<V> check_scene(const V* q, CollisionScratch<V>& s, bool stop_at_first) const;
 
   std::shared_ptr<const Model> model_;
   std::shared_ptr<const Environment> env_;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <limits>
+#include <type_traits>
 
 #include "vcmp/planning/nearest.hpp"
 #include "vcmp/robot/model.hpp"
@@ -26,6 +27,19 @@ float inward(double limit, bool upper) {
 /// resolution apart when the lanes allow it (spare lanes cost nothing; after projection the gaps
 /// then rarely exceed the resolution, so no bisection round is needed).
 constexpr double kEdgeSpacing = 0.5;
+/// s + d * d, rounded once where the hardware has fused multiply-add: dist and the batched distances
+/// (batch_steps, batch_distances) then agree bit for bit with every compiler.
+template <class T>
+T add_square(const T& s, const T& d) {
+#if defined(__FMA__)
+  if constexpr (std::is_same_v<T, float>)
+    return std::fma(d, d, s);
+  else
+    return simd::fma(d, d, s);
+#else
+  return s + d * d;
+#endif
+}
 std::int64_t thread_cpu_ns() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
@@ -190,14 +204,37 @@ Planner<V>::Planner(std::unique_ptr<Space<V>> space, PlannerSettings settings) :
   }
   for (auto* v : {&pts_, &dense_}) v->reserve(kReservedPoints * d);
   for (auto* v : {&order_, &next_order_, &gaps_}) v->reserve(kReservedPoints);
-  glen_.reserve(kReservedPoints);
+  for (auto* v : {&glen_, &seg_, &next_seg_, &halves_}) v->reserve(kReservedPoints);
 }
 
 template <class V>
 float Planner<V>::dist(const float* a, const float* b) const {
   float s = 0;
-  for (int j = 0; j < dof_; ++j) s += (a[j] - b[j]) * (a[j] - b[j]);
+  for (int j = 0; j < dof_; ++j) s = add_square(s, a[j] - b[j]);
   return std::sqrt(s);
+}
+
+template <class V>
+void Planner<V>::batch_steps(const float* prev, float* out) {
+  alignas(64) float col[W + 1];
+  V acc(0.0f);
+  for (int j = 0; j < dof_; ++j) {
+    col[0] = prev[j];
+    simd::store(col + 1, batch_[j]);
+    const V d = simd::load<V>(col) - batch_[j];
+    acc = add_square(acc, d);
+  }
+  simd::store(out, simd::sqrt(acc));
+}
+
+template <class V>
+void Planner<V>::batch_distances(const float* p, float* out) {
+  V acc(0.0f);
+  for (int j = 0; j < dof_; ++j) {
+    const V d = V(p[j]) - batch_[j];
+    acc = add_square(acc, d);
+  }
+  simd::store(out, simd::sqrt(acc));
 }
 
 template <class V>
@@ -322,11 +359,16 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   // margin covers float rounding of the sums.
   const bool bounded = !partial && std::isfinite(length_limit);
   const double give_up = length_limit * (1 + 1e-5);
+  // seg_[i - 1]: the distance between rows i - 1 and i of pts_ (the first `placed` from the batch).
+  const int rows = static_cast<int>(pts_.size()) / n;
+  seg_.resize(static_cast<std::size_t>(std::max(W, rows - 1)));
+  batch_steps(a, seg_.data());
+  if (!project_end)
+    seg_[placed] = dist(pts_.data() + static_cast<std::size_t>(placed) * n, pts_.data() + static_cast<std::size_t>(placed + 1) * n);
+  seg_.resize(rows - 1);
   double polyline = 0;
   if (bounded) {
-    const int count = static_cast<int>(pts_.size()) / n;
-    for (int i = 1; i < count; ++i)
-      polyline += dist(pts_.data() + static_cast<std::size_t>(i - 1) * n, pts_.data() + static_cast<std::size_t>(i) * n);
+    for (int i = 1; i < rows; ++i) polyline += seg_[i - 1];
     if (polyline > give_up) return false;
   }
   if (!partial && !all_valid_projected()) return ++st_.edge_fail_collision, false;
@@ -336,13 +378,13 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
     const int keep = std::countr_one(good);
     if (keep < s_.partial_min_points) return ++st_.edge_fail_collision, false;
     pts_.resize(static_cast<std::size_t>(keep + 1) * n);
+    seg_.resize(keep);
     truncated_ = true;
   }
   const int count = static_cast<int>(pts_.size()) / n;
   const double allowed = s_.spacing_factor * L / segments;
   for (int i = 1; i < count; ++i)
-    if (dist(pts_.data() + static_cast<std::size_t>(i - 1) * n, pts_.data() + static_cast<std::size_t>(i) * n) > allowed)
-      return ++st_.edge_fail_spacing, false;
+    if (seg_[i - 1] > allowed) return ++st_.edge_fail_spacing, false;
   // Refinement: bisect every gap above the resolution, a batch of gaps at a time.
   order_.resize(count);
   for (int i = 0; i < count; ++i) order_[i] = i;
@@ -352,8 +394,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
     gaps.clear();
     glen.clear();
     for (std::size_t k = 0; k + 1 < order_.size(); ++k) {
-      const float g =
-          dist(pts_.data() + static_cast<std::size_t>(order_[k]) * n, pts_.data() + static_cast<std::size_t>(order_[k + 1]) * n);
+      const float g = seg_[k];  // dist(order_[k], order_[k + 1])
       if (g > res) {
         gaps.push_back(static_cast<int>(k));
         glen.push_back(g);
@@ -363,6 +404,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
     if (order_.size() + gaps.size() > static_cast<std::size_t>(s_.max_edge_points)) return ++st_.edge_fail_size, false;
     const int first_new = static_cast<int>(pts_.size()) / n;
     mids_.resize(static_cast<std::size_t>(W) * n);
+    halves_.resize(2 * gaps.size());
     for (std::size_t g0 = 0; g0 < gaps.size(); g0 += W) {
       const int k = static_cast<int>(std::min<std::size_t>(W, gaps.size() - g0));
       for (int l = 0; l < k; ++l) {
@@ -378,6 +420,7 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
         const float lim = static_cast<float>(s_.refine_ratio) * glen[g0 + l];
         const float du = dist(u, mpt), dv = dist(mpt, v);
         if (du > lim || dv > lim) return ++st_.edge_fail_refine_ratio, false;
+        halves_[2 * (g0 + l)] = du, halves_[2 * (g0 + l) + 1] = dv;
         if (bounded) polyline += static_cast<double>(du) + dv - glen[g0 + l];
       }
       if (bounded && polyline > give_up) return false;
@@ -385,12 +428,21 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
       pts_.insert(pts_.end(), mids_.begin(), mids_.begin() + static_cast<std::ptrdiff_t>(k) * n);
     }
     next_order_.clear();
+    next_seg_.clear();
     std::size_t gi = 0;
     for (std::size_t k = 0; k < order_.size(); ++k) {
       next_order_.push_back(order_[k]);
-      if (gi < gaps.size() && gaps[gi] == static_cast<int>(k)) next_order_.push_back(first_new + static_cast<int>(gi++));
+      if (gi < gaps.size() && gaps[gi] == static_cast<int>(k)) {
+        next_order_.push_back(first_new + static_cast<int>(gi));
+        next_seg_.push_back(halves_[2 * gi]);
+        next_seg_.push_back(halves_[2 * gi + 1]);
+        ++gi;
+      } else if (k + 1 < order_.size()) {
+        next_seg_.push_back(seg_[k]);
+      }
     }
     order_.swap(next_order_);
+    seg_.swap(next_seg_);
   }
   out.reserve((order_.size() - 1) * n);
   for (std::size_t k = 1; k < order_.size(); ++k) {
@@ -529,10 +581,11 @@ typename Planner<V>::Extend Planner<V>::extend(Tree& t, const float* target, boo
     else if (!good)
       ++st_.stage1_none_valid;
     std::uint32_t eligible = 0;
-    for (int l = 0; l < W; ++l) {
-      if (!((good >> l) & 1u)) continue;
-      const float dx = dist(nq, c + static_cast<std::size_t>(l) * n);
-      if (dx <= 2 * step && dx > 0.05f * step) eligible |= 1u << l;
+    if (good) {
+      alignas(64) float dx[W];
+      batch_distances(nq, dx);  // the batch holds the candidates (dist(nq, c_l))
+      for (int l = 0; l < W; ++l)
+        if (((good >> l) & 1u) && dx[l] <= 2 * step && dx[l] > 0.05f * step) eligible |= 1u << l;
     }
     bool probed = !s_.edge_probes || s_.partial_extend;
     for (int l = 0; l < W && !ok && tried < s_.edge_attempts; ++l) {

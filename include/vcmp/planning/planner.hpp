@@ -203,6 +203,11 @@ class Planner {
   void draw_sample_batch();
   /// A uniform sample within the bounds (clamped to the limits rounded inward).
   void draw_uniform(float* x);
+  /// Distances from each lane of the batch to the lane before it (lane 0: to prev), as dist computes
+  /// them (out: W values).
+  void batch_steps(const float* prev, float* out);
+  /// Distances from each lane of the batch to p, as dist(p, lane) computes them (out: W values).
+  void batch_distances(const float* p, float* out);
   void load_batch(const float* pts, int n);
   void store_batch(float* pts, int n) const;
   float dist(const float* a, const float* b) const;
@@ -220,6 +225,7 @@ class Planner {
   std::vector<int> order_, next_order_, gaps_, probe_lane_;
   std::vector<float> probe_;
   std::vector<float> glen_;
+  std::vector<float> seg_, next_seg_, halves_;  // make_edge: gap lengths along order_, bisected gaps' halves
   bool truncated_ = false;
   std::vector<float> samples_, sample_rows_;  // projected_samples: the batch (lane-major), converged rows gathered
   std::uint32_t samples_ok_ = 0;              // ... lanes that converged and are valid

@@ -121,6 +121,22 @@ struct PoseConstants {
       : frame_offset(m.frames[c.frame].offset), offset(c.offset), target(c.target), target_inverse(target.inverse()) {}
 };
 
+/// A constraint's row bounds (at most 6 rows) in the lane scalar, the values lift() gives, and
+/// which rows have lower < upper (bit r): converted once, not per evaluation.
+template <class S>
+struct LaneBounds {
+  std::array<S, 6> lower{}, upper{};
+  unsigned ranged = 0;
+  LaneBounds() = default;
+  explicit LaneBounds(const Constraint& c) {
+    for (int r = 0; r < c.rows && r < 6; ++r) {
+      lower[r] = static_cast<S>(c.lower[r]);
+      upper[r] = static_cast<S>(c.upper[r]);
+      if (c.lower[r] < c.upper[r]) ranged |= 1u << r;
+    }
+  }
+};
+
 /// What a constraint's residual evaluation leaves for its Jacobian (evaluate_residual, then
 /// evaluate_jacobian at the same q): the raw values and the intermediate quantities of its kind.
 template <class V>
@@ -143,6 +159,7 @@ struct EvalScratch {
   // Jacobian) and the sub-tree moments of the Jacobian.
   std::vector<Vec3<V>> com_p, moment;
   std::vector<PoseConstants<simd::Scalar<V>>> pose;  // per constraint of the set (pose constraints)
+  std::vector<LaneBounds<simd::Scalar<V>>> bounds;   // per constraint of the set (at most 6 rows)
   explicit EvalScratch(const ConstraintSet& set) {
     const int nd = set.dof();
     if (set.model()) {
@@ -153,6 +170,7 @@ struct EvalScratch {
     for (const Constraint& c : set.constraints())
       pose.push_back(set.model() && c.type == ConstraintType::Pose ? PoseConstants<simd::Scalar<V>>(*set.model(), c)
                                                                    : PoseConstants<simd::Scalar<V>>());
+    for (const Constraint& c : set.constraints()) bounds.emplace_back(c);
     ja.assign(6 * nd, V(0));
     jb.assign(6 * nd, V(0));
     value.assign(std::max(set.max_rows(), 6), V(0));
@@ -171,12 +189,25 @@ void hinge_residual(const Constraint& c, const V* f, V* e) {
   }
 }
 
+/// hinge_residual with c's bounds given in the lane scalar (c.rows <= 6): the same values.
+template <class V>
+void hinge_residual(const Constraint& c, const LaneBounds<simd::Scalar<V>>& b, const V* f, V* e) {
+  for (int r = 0; r < c.rows; ++r) e[r] = f[r] - simd::clamp(f[r], V(b.lower[r]), V(b.upper[r]));
+}
+
 /// Lanes where row r's value f_r lies within its bounds (the hinge's flat part; false on
 /// equality rows).
 template <class V>
 simd::Mask<V> inside_bounds(const Constraint& c, int r, const V& f_r) {
   if (!(c.lower[r] < c.upper[r])) return simd::mask_false<V>();
   return so3::mask_and<V>(f_r >= lift<V>(c.lower[r]), f_r <= lift<V>(c.upper[r]));
+}
+
+/// inside_bounds with the bounds given in the lane scalar: the same lanes.
+template <class V>
+simd::Mask<V> inside_bounds(const LaneBounds<simd::Scalar<V>>& b, int r, const V& f_r) {
+  if (!(b.ranged >> r & 1u)) return simd::mask_false<V>();
+  return so3::mask_and<V>(f_r >= V(b.lower[r]), f_r <= V(b.upper[r]));
 }
 
 /// Rows strictly inside their bounds get a zero Jacobian (only c.cols are touched: the other
@@ -449,7 +480,8 @@ void pose_rows_columns(const Model& m, const Constraint& c, const KinematicsData
 /// not written). Every entry is the value jacobian_rows gives; N (and the log map's left Jacobian)
 /// only when a rotation row is asked for.
 template <class V>
-void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, const EvalCache<V>& k, const int* rows, int nr, V* J) {
+void pose_jacobian_rows(const Model& m, const Constraint& c, const LaneBounds<simd::Scalar<V>>& bounds, EvalScratch<V>& s,
+                        const EvalCache<V>& k, const int* rows, int nr, V* J) {
   const std::array<V, 9>& M = k.M;
   // Row t's coefficients: M's row (position rows, the first np) or N's (rotation rows).
   std::array<V, 18> co;
@@ -466,7 +498,7 @@ void pose_jacobian_rows(const Model& m, const Constraint& c, EvalScratch<V>& s, 
   }
   // hinge_jacobian on these rows: zero in the lanes strictly inside the row's bounds.
   std::array<simd::Mask<V>, 6> inside;
-  for (int t = 0; t < nr; ++t) inside[t] = inside_bounds(c, rows[t], k.f[rows[t]]);
+  for (int t = 0; t < nr; ++t) inside[t] = inside_bounds(bounds, rows[t], k.f[rows[t]]);
   const KinematicsData<V>& kin = *s.kin;
   switch (4 * np + (nr - np)) {
 #define VCMP_POSE_ROWS(P, R)                                  \
@@ -673,7 +705,7 @@ void evaluate_residual(const ConstraintSet& set, std::size_t ci, const V* q, Eva
   if (c.type == ConstraintType::User) return evaluate<V>(set, c, q, s, e, nullptr);
   V* f = s.value.data();
   detail::residual_values(set, c, s, s.cache[ci], f, true);
-  detail::hinge_residual(c, f, e);
+  detail::hinge_residual(c, s.bounds[ci], f, e);
 }
 
 /// Rows rows[0..nr) (increasing, nr >= 1) of constraint ci's Jacobian at the q of the last
@@ -681,7 +713,7 @@ void evaluate_residual(const ConstraintSet& set, std::size_t ci, const V* q, Eva
 /// set[ci].cols only. Pose constraints with Constraint::distinct_dofs only (jacobian_rows_supported).
 template <class V>
 void evaluate_jacobian_rows(const ConstraintSet& set, std::size_t ci, EvalScratch<V>& s, const int* rows, int nr, V* J) {
-  detail::pose_jacobian_rows(*set.model(), set[ci], s, s.cache[ci], rows, nr, J);
+  detail::pose_jacobian_rows(*set.model(), set[ci], s.bounds[ci], s, s.cache[ci], rows, nr, J);
 }
 inline bool jacobian_rows_supported(const ConstraintSet& set, std::size_t ci) {
   return set.model() && set[ci].type == ConstraintType::Pose && set[ci].distinct_dofs;

@@ -100,6 +100,7 @@ class ProjectionScratch {
   std::vector<unsigned> centre_rows;
   std::vector<std::array<simd::Scalar<V>, 6>> centre_mid;
   std::vector<Constraint> centred;
+  std::vector<LaneBounds<simd::Scalar<V>>> centre_bounds;  // of `centred`
   // Statistics of the last project() call.
   int iterations = 0;          // cycles run
   int jacobians = 0;           // Jacobian evaluations (full steps), cyclic mode

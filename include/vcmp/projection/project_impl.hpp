@@ -7,6 +7,7 @@
 #include <iterator>
 #include <limits>
 #include <set>
+#include <utility>
 
 namespace vcmp {
 
@@ -407,23 +408,59 @@ void projection_step(const ConstraintSet& set, const ProjectionSettings& st, std
   (void)S(0);
 }
 
+/// Row i and column j of the t-th entry (i, j), j <= i, of a lower triangle from row R0 on.
+constexpr int triangle_row(int R0, int t) {
+  int i = R0;
+  while (t >= i + 1) t -= i++ + 1;
+  return i;
+}
+constexpr int triangle_col(int R0, int t) {
+  int i = R0;
+  while (t >= i + 1) t -= i++ + 1;
+  return t;
+}
+
+/// Entries (i, j), j <= i, of J J^T for the rows i in [R0, R1) of J (stride n, n >= 1 columns):
+/// each the sum over the columns 0..n-1 in increasing order from zero (row_dots' values), all of
+/// them in flight. Written without loops over the sums (a pack expansion), so GCC keeps them in
+/// registers: with loops over an array of sums it kept them in memory (a memset per call, loads
+/// and stores per column). The first column's fma with zero starts the sums.
+template <int R0, int R1, class V>
+VCMP_INLINE void gram_rows(int n, const V* J, V* A, int stride) {
+  constexpr int count = (R1 * (R1 + 1) - R0 * (R0 + 1)) / 2;
+  const V zero = V(0);
+  [&]<int... T>(std::integer_sequence<int, T...>) {
+    V acc[count] = {simd::fma(J[triangle_row(R0, T) * n], J[triangle_col(R0, T) * n], zero)...};
+    for (int col = 1; col < n; ++col)
+      ((acc[T] = simd::fma(J[triangle_row(R0, T) * n + col], J[triangle_col(R0, T) * n + col], acc[T])), ...);
+    ((A[triangle_row(R0, T) * stride + triangle_col(R0, T)] = acc[T]), ...);
+  }
+  (std::make_integer_sequence<int, count>{});
+}
+
 /// The InnerLM step of constraint ci from nr of its rows: J (nr rows, stride n, columns
 /// set[ci].cols) and their residuals e (nr values). The arithmetic of projection_step on the full
 /// rows with the other rows left out: when those rows are zero in a lane (J and e), every sum there
 /// gains only exact zeros, so the lane's step is the full one.
 template <int NR, class V>
 VCMP_INLINE void dense_reduced_step(int n, const V* e, const V* J, const V& lambda, V* dq) {
-  // The lower triangle of J J^T: entry (i, j) is dot_over_columns(J_i, J_j) over the columns
-  // 0..n-1 in increasing order from zero, as row_dots sums it; all NR (NR + 1) / 2 sums in flight.
-  // The sums are kept in A itself: copying them from a separate array became a memcpy call per row.
+  // The lower triangle of J J^T (gram_rows). With 16 vector registers (8 float lanes) the rows
+  // are taken in groups of at most ~9 sums, so the sums and the column's values stay in registers
+  // (all 15 sums of 5 rows at once spilled); the sums are the same either way.
   V A[NR * NR], b[NR];
-  for (int i = 0; i < NR; ++i)
-    for (int j = 0; j <= i; ++j) A[i * NR + j] = V(0);
-  for (int col = 0; col < n; ++col) {
-    V x[NR];
-    for (int i = 0; i < NR; ++i) x[i] = J[i * n + col];
+  constexpr bool few_registers = simd::width<V> == 8;
+  if (n < 1) {
     for (int i = 0; i < NR; ++i)
-      for (int j = 0; j <= i; ++j) A[i * NR + j] = simd::fma(x[i], x[j], A[i * NR + j]);
+      for (int j = 0; j <= i; ++j) A[i * NR + j] = V(0);
+  } else if constexpr (few_registers && NR == 5) {
+    gram_rows<0, 3>(n, J, A, NR);
+    gram_rows<3, 5>(n, J, A, NR);
+  } else if constexpr (few_registers && NR == 6) {
+    gram_rows<0, 3>(n, J, A, NR);
+    gram_rows<3, 5>(n, J, A, NR);
+    gram_rows<5, 6>(n, J, A, NR);
+  } else {
+    gram_rows<0, NR>(n, J, A, NR);
   }
   for (int i = 0; i < NR; ++i) {
     A[i * NR + i] = A[i * NR + i] + lambda;
@@ -556,6 +593,8 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
       // One narrow row alone cannot be pushed out by the step on another: the hinge steps stay.
       if (std::popcount(s.centre_rows[ci]) < 2) s.centre_rows[ci] = 0u;
     }
+    s.centre_bounds.clear();
+    for (const Constraint& c : s.centred) s.centre_bounds.emplace_back(c);
   }
   for (int it = 0; it < st.max_iterations && simd::any(active); ++it) {
     s.iterations = it + 1;
@@ -595,7 +634,7 @@ simd::Mask<V> project(const ConstraintSet& set, const ProjectionSettings& st, V*
           V* e = s.e.data();
           for (int t = 0; t < nr; ++t) e[t] = e[rows[t]];  // rows[t] >= t: in place
           if (cen)
-            detail::pose_jacobian_rows(*model, cj, s.eval, s.eval.cache[ci], rows, nr, s.J.data());
+            detail::pose_jacobian_rows(*model, cj, s.centre_bounds[ci], s.eval, s.eval.cache[ci], rows, nr, s.J.data());
           else
             evaluate_jacobian_rows(set, ci, s.eval, rows, nr, s.J.data());
           detail::reduced_step(set, st, ci, nr, n, e, s.J.data(), s);

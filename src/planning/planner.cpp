@@ -204,7 +204,7 @@ Planner<V>::Planner(std::unique_ptr<Space<V>> space, PlannerSettings settings) :
   }
   for (auto* v : {&pts_, &dense_}) v->reserve(kReservedPoints * d);
   for (auto* v : {&order_, &next_order_, &gaps_}) v->reserve(kReservedPoints);
-  for (auto* v : {&glen_, &seg_, &next_seg_, &halves_}) v->reserve(kReservedPoints);
+  for (auto* v : {&seg_, &next_seg_, &halves_}) v->reserve(kReservedPoints);
 }
 
 template <class V>
@@ -389,17 +389,10 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
   order_.resize(count);
   for (int i = 0; i < count; ++i) order_[i] = i;
   std::vector<int>& gaps = gaps_;
-  std::vector<float>& glen = glen_;
   for (;;) {
     gaps.clear();
-    glen.clear();
-    for (std::size_t k = 0; k + 1 < order_.size(); ++k) {
-      const float g = seg_[k];  // dist(order_[k], order_[k + 1])
-      if (g > res) {
-        gaps.push_back(static_cast<int>(k));
-        glen.push_back(g);
-      }
-    }
+    for (std::size_t k = 0; k + 1 < order_.size(); ++k)
+      if (seg_[k] > res) gaps.push_back(static_cast<int>(k));  // seg_[k] = dist(order_[k], order_[k + 1])
     if (gaps.empty()) break;
     if (order_.size() + gaps.size() > static_cast<std::size_t>(s_.max_edge_points)) return ++st_.edge_fail_size, false;
     const int first_new = static_cast<int>(pts_.size()) / n;
@@ -417,11 +410,11 @@ bool Planner<V>::make_edge(const float* a, const float* b, bool project_end, std
         const float* u = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l]]) * n;
         const float* v = pts_.data() + static_cast<std::size_t>(order_[gaps[g0 + l] + 1]) * n;
         const float* mpt = mids_.data() + static_cast<std::size_t>(l) * n;
-        const float lim = static_cast<float>(s_.refine_ratio) * glen[g0 + l];
+        const float lim = static_cast<float>(s_.refine_ratio) * seg_[gaps[g0 + l]];
         const float du = dist(u, mpt), dv = dist(mpt, v);
         if (du > lim || dv > lim) return ++st_.edge_fail_refine_ratio, false;
         halves_[2 * (g0 + l)] = du, halves_[2 * (g0 + l) + 1] = dv;
-        if (bounded) polyline += static_cast<double>(du) + dv - glen[g0 + l];
+        if (bounded) polyline += static_cast<double>(du) + dv - seg_[gaps[g0 + l]];
       }
       if (bounded && polyline > give_up) return false;
       if (!all_valid_projected()) return ++st_.edge_fail_refine_collision, false;

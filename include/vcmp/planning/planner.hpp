@@ -224,7 +224,6 @@ class Planner {
   std::vector<float> scratch_, pts_, mids_, dense_, cand_;
   std::vector<int> order_, next_order_, gaps_, probe_lane_;
   std::vector<float> probe_;
-  std::vector<float> glen_;
   std::vector<float> seg_, next_seg_, halves_;  // make_edge: gap lengths along order_, bisected gaps' halves
   bool truncated_ = false;
   std::vector<float> samples_, sample_rows_;  // projected_samples: the batch (lane-major), converged rows gathered

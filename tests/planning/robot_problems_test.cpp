@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -395,11 +396,13 @@ TEST(RobotProblems, ConnectStopsWithoutProgress) {
 // converges, so the unperturbed steer point (lane 0, tried first) usually wins instead of the
 // perturbation that happened to start nearest the manifold. On plane problems with 50-70 cubes
 // this needs far fewer iterations (measured 2026-12-17: 65 problems x 4 seeds, mean iterations
-// 72-106 -> 34-39); with the extra iterations skipped (the old behaviour) the sum is far higher.
+// 72-106 -> 34-39). Compared by the geometric mean over 40 runs: the iteration counts are heavy
+// tailed, and a sum is decided by the longest run or two (at 8 lanes one problem's runs gave a sum
+// ratio of 0.93 with a geometric-mean ratio of 0.47, 2026-12-18).
 TEST(RobotProblems, CandidateIterationsLetTheSteerPointWin) {
-  long sum[2] = {0, 0};
+  double log_sum[2] = {0, 0};
   for (int index : {46, 47, 52, 56, 59}) {
-    for (int seed : {1, 2, 3, 4}) {
+    for (int seed = 1; seed <= 8; ++seed) {
       for (int k = 0; k < 2; ++k) {
         const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
                                  R"(plane_problems_sample.json", "index": )" + std::to_string(index) + R"(}})";
@@ -408,12 +411,13 @@ TEST(RobotProblems, CandidateIterationsLetTheSteerPointWin) {
                                                "candidate_iterations=" + std::to_string(k == 0 ? 0 : 1)});
         const auto r = plan(p);
         expect_valid(p, r);
-        sum[k] += r.iterations;
+        log_sum[k] += std::log(static_cast<double>(std::max<long>(r.iterations, 1)));
       }
     }
   }
-  std::printf("iterations: candidate_iterations=0 %ld, 1 %ld\n", sum[0], sum[1]);
-  EXPECT_LT(sum[1], sum[0] * 0.7) << "iterations: candidate_iterations=0 " << sum[0] << ", 1 " << sum[1];
+  const double geomean[2] = {std::exp(log_sum[0] / 40), std::exp(log_sum[1] / 40)};
+  std::printf("iterations, geometric mean: candidate_iterations=0 %.1f, 1 %.1f\n", geomean[0], geomean[1]);
+  EXPECT_LT(geomean[1], geomean[0] * 0.7) << "candidate_iterations=0 " << geomean[0] << ", 1 " << geomean[1];
   EXPECT_THROW(load_problem_string(
                    R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + R"(plane_problems_sample.json", "index": 0}})",
                    "import.json", kExamples, {"candidate_iterations=-1"}),

@@ -676,8 +676,12 @@ PlanResult Planner<V>::plan(const std::vector<double>& start, const std::vector<
     both.insert(both.end(), fg.begin(), fg.end());
     // The constraints likewise: a float test first (Space::certainly_on_manifold), the double
     // check only where it is unsure (it was ~14% of plan() on one-iteration plane problems).
-    const std::uint32_t fast = check_valid(both.data(), 2);
-    const std::uint32_t held = simd::bits<V>(space_->certainly_on_manifold(batch_.data()));
+    std::uint32_t fast = 0, held = 0;
+    for (int k = 0; k < 2; k += W) {  // one batch, or one per endpoint at one lane
+      const int m = std::min(W, 2 - k);
+      fast |= check_valid(both.data() + static_cast<std::size_t>(k) * n, m) << k;
+      held |= (simd::bits<V>(space_->certainly_on_manifold(batch_.data())) & ((1u << m) - 1u)) << k;
+    }
     auto verdict = [&](const std::vector<double>& q, bool valid_in_float, bool held_in_float) {
       if (!valid_in_float)
         if (auto v = space_->invalidity(q.data()); !v.empty()) return v;

@@ -129,6 +129,7 @@ TEST(Projection, FirstLaneModeStopsEarly) {
 // (the planner's candidate_iterations rely on it), in both combinations.
 TEST(Projection, RepeatedFirstLaneCallStepsTheOthers) {
   using V = simd::Default;
+  if (simd::width<V> < 2) GTEST_SKIP() << "needs other lanes than the first";
   const auto& p = problem(3);
   const int n = p.set->dof();
   for (auto comb : {ProjectionCombination::Cyclic, ProjectionCombination::Stacked}) {

@@ -82,6 +82,7 @@ TEST(Nearest, MatchesBruteForce) {
 // checker (dense, on the manifold, collision-free), probes ran and rejected candidates, and far fewer
 // edges are built per extension than without them (measured: 0.55x, 2.97 -> 1.62; the test asks for < 0.75x).
 TEST(EdgeProbes, MazePathsValidAndFewerEdgesBuilt) {
+  if (simd::width<simd::Default> < 8) GTEST_SKIP() << "probes need several candidate lanes (measured at 8 and 16)";
   long edges[2] = {0, 0}, extends[2] = {0, 0}, batches = 0, rejects = 0;
   for (int index : {17, 68, 58, 1, 5}) {
     for (std::uint64_t seed : {1, 2, 3}) {

@@ -400,6 +400,7 @@ TEST(RobotProblems, ConnectStopsWithoutProgress) {
 // tailed, and a sum is decided by the longest run or two (at 8 lanes one problem's runs gave a sum
 // ratio of 0.93 with a geometric-mean ratio of 0.47, 2026-12-18).
 TEST(RobotProblems, CandidateIterationsLetTheSteerPointWin) {
+  if (simd::width<simd::Default> < 8) GTEST_SKIP() << "needs 8 or more candidate lanes (measured at 8 and 16)";
   double log_sum[2] = {0, 0};
   for (int index : {46, 47, 52, 56, 59}) {
     for (int seed = 1; seed <= 8; ++seed) {
@@ -430,6 +431,7 @@ TEST(RobotProblems, CandidateIterationsLetTheSteerPointWin) {
 // accepted. A plane sample problem with its orientation free (one row) and held (four rows).
 TEST(RobotProblems, CertainlyOnManifoldImpliesTheDoubleCheck) {
   constexpr int W = simd::width<simd::Default>;
+  constexpr int batches = 640 / W;  // 640 points at every width
   for (const std::string file : {"plane_problems_sample.json"}) {
     for (int keep = 0; keep < 2; ++keep) {
       const std::string text = R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + file +
@@ -444,12 +446,12 @@ TEST(RobotProblems, CertainlyOnManifoldImpliesTheDoubleCheck) {
       std::vector<std::vector<float>> lanes(W, std::vector<float>(n));
       alignas(64) float col[W];
       int held = 0, exact = 0, off_rejected = 0;
-      for (int b = 0; b < 40; ++b) {
+      for (int b = 0; b < batches; ++b) {
         for (int l = 0; l < W; ++l) {
           std::vector<double> x(n);
           for (int j = 0; j < n; ++j) x[j] = rng.uniform(space->lower(j), space->upper(j));
           if (!project_reference(*p.constraints, ps, x)) x = p.start;
-          const double off = (l % 4) * 1e-4;  // 0, 1e-4, 2e-4, 3e-4 rad on every joint
+          const double off = ((b * W + l) % 4) * 1e-4;  // 0, 1e-4, 2e-4, 3e-4 rad on every joint
           for (int j = 0; j < n; ++j)
             lanes[l][j] = static_cast<float>(std::clamp(x[j] + off * (j % 2 ? 1 : -1), space->lower(j), space->upper(j)));
         }
@@ -464,13 +466,13 @@ TEST(RobotProblems, CertainlyOnManifoldImpliesTheDoubleCheck) {
           const bool h = (bits >> l) & 1u;
           if (h) EXPECT_TRUE(passes) << "batch " << b << " lane " << l << ": " << space->constraint_violation(d.data());
           held += h;
-          if (l % 4 == 0) exact += h;
-          if (l % 4 == 3) off_rejected += !h;
+          if ((b * W + l) % 4 == 0) exact += h;
+          if ((b * W + l) % 4 == 3) off_rejected += !h;
         }
       }
-      EXPECT_GT(exact, 40 * W / 4 * 9 / 10) << "keep " << keep;  // projected points: (almost) all accepted
+      EXPECT_GT(exact, batches * W / 4 * 9 / 10) << "keep " << keep;  // projected points: (almost) all accepted
       EXPECT_GT(off_rejected, 0) << "keep " << keep;
-      std::printf("keep_orientation %d: accepted %d of %d, exact %d, 3e-4 off rejected %d\n", keep, held, 40 * W, exact, off_rejected);
+      std::printf("keep_orientation %d: accepted %d of %d, exact %d, 3e-4 off rejected %d\n", keep, held, batches * W, exact, off_rejected);
       EXPECT_GT(held, 0);
     }
   }
@@ -482,7 +484,6 @@ TEST(RobotProblems, CertainlyOnManifoldImpliesTheDoubleCheck) {
 // certifies passes the double-precision check. The planner counts the endpoints it had to check in
 // double (PlannerStats::endpoint_double_checks).
 TEST(RobotProblems, PlaneEndpointsCertifiedInFloat) {
-  constexpr int W = simd::width<simd::Default>;
   int certified = 0, total = 0;
   long double_checks = 0;
   for (int index = 0; index < 65; ++index) {
@@ -492,18 +493,12 @@ TEST(RobotProblems, PlaneEndpointsCertifiedInFloat) {
     auto space = p.space<simd::Default>();
     const int n = space->dof();
     std::vector<simd::Default> q(n);
-    alignas(64) float col[W];
-    for (int j = 0; j < n; ++j) {
-      for (int l = 0; l < W; ++l) col[l] = static_cast<float>(l == 0 ? p.start[j] : p.goal[j]);
-      q[j] = simd::load<simd::Default>(col);
-    }
-    const std::uint32_t bits = simd::bits<simd::Default>(space->certainly_on_manifold(q.data()));
     for (int l = 0; l < 2; ++l) {
       const std::vector<double>& e = l == 0 ? p.start : p.goal;
-      const std::vector<double> f(e.begin(), e.end());
       std::vector<double> ef(n);
       for (int j = 0; j < n; ++j) ef[j] = static_cast<float>(e[j]);
-      if ((bits >> l) & 1u) {
+      for (int j = 0; j < n; ++j) q[j] = simd::Default(static_cast<float>(e[j]));  // the endpoint in every lane
+      if (simd::bits<simd::Default>(space->certainly_on_manifold(q.data())) & 1u) {
         ++certified;
         EXPECT_TRUE(space->constraint_violation(ef.data()).empty()) << "problem " << index << " endpoint " << l;
       }

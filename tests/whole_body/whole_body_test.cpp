@@ -87,6 +87,7 @@ INSTANTIATE_TEST_SUITE_P(Shelf, Bimanual, ::testing::Values("top_to_middle", "mi
 // gave 0.74 on top_to_middle, too few). Iterations are deterministic per seed (no timing), and every plan with the
 // file's settings is re-checked.
 TEST_P(Bimanual, TunedSettingsNeedFewerIterations) {
+  if (simd::width<simd::Default> < 8) GTEST_SKIP() << "settings tuned for 8 and 16 candidate lanes";
   const std::string file = kDir + "bimanual_" + GetParam() + ".json";
   const Problem tuned = load_problem(file);
   EXPECT_DOUBLE_EQ(tuned.settings.range, 0.9);

@@ -2,6 +2,7 @@
 // every vcmp path valid, and the report files written; a whole-body suite (tasks x seeds, the
 // quasi-static check); the OMPL subset option; tools/reproduce_benchmarks.sh --quick.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -23,7 +24,7 @@ int run(const std::string& args) {
 }
 
 TEST(BenchSmoke, PlaneQuickMode) {
-  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke";
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   ASSERT_EQ(run("bench --suite plane --limit 3 --planners vcmp,ompl --timeout 2 -o " + dir.string()), 0);
   std::ifstream in(dir / "results.jsonl");
@@ -54,7 +55,7 @@ std::vector<nlohmann::json> records(const fs::path& dir) {
 }
 
 TEST(BenchSmoke, BimanualTasksAndSeeds) {
-  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_bimanual";
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_bimanual_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   ASSERT_EQ(run("bench --suite bimanual --seeds 2 --planners vcmp,vcmp-one-stage --timeout 5 -o " + dir.string()), 0);
   const auto rs = records(dir);
@@ -77,7 +78,7 @@ TEST(BenchSmoke, BimanualTasksAndSeeds) {
 }
 
 TEST(BenchSmoke, BaselineLimitRunsOmplOnAPrefix) {
-  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_subset";
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_subset_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   ASSERT_EQ(run("bench --suite pp --limit 3 --baseline-limit 1 --planners vcmp,ompl --timeout 2 --meta commit=test -o " + dir.string()), 0);
   const auto rs = records(dir);
@@ -100,7 +101,7 @@ TEST(BenchSmoke, BaselineLimitRunsOmplOnAPrefix) {
 // the report compares per-problem means of vcmp's successful runs, in wall and thread CPU time (recomputed here
 // from results.jsonl).
 TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
-  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_seeds";
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_seeds_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   ASSERT_EQ(run("bench --suite pp --limit 3 --seeds 3 --planners vcmp,ompl --timeout 2 -o " + dir.string()), 0);
   const auto rs = records(dir);
@@ -165,7 +166,7 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
 }
 
 TEST(BenchSmoke, StatsOption) {
-  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_stats";
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_stats_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   ASSERT_EQ(run("bench --suite lp --first 40 --limit 2 --planners vcmp,ompl --timeout 2 --stats -o " + dir.string()), 0);
   const auto rs = records(dir);
@@ -189,7 +190,7 @@ TEST(BenchSmoke, StatsOption) {
 }
 
 TEST(BenchSmoke, ReproduceScriptQuickMode) {
-  const fs::path dir = fs::temp_directory_path() / "vcmp_bench_smoke_quick";
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_quick_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const std::string cmd = std::string("bash ") + VCMP_SOURCE_DIR + "/tools/reproduce_benchmarks.sh --quick --vcmp " + VCMP_CLI + " --out " +
                           dir.string() + " > /dev/null 2>&1";

@@ -5,6 +5,7 @@
 // each problem has its own 10 * k cubes, none touching the start or goal. `lp`/`pp` relax the
 // rotation bounds at load time, `lpo`/`ppo` keep them.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -127,7 +128,7 @@ TEST(GeneratedSuites, ShippedFilesFollowTheProcedure) {
 }
 
 TEST(GeneratedSuites, GenerateWritesTheSameKindOfFile) {
-  const fs::path out = fs::temp_directory_path() / "vcmp_generated_lines.json";
+  const fs::path out = fs::temp_directory_path() / ("vcmp_generated_lines_" + std::to_string(::getpid()) + ".json");
   const std::string cmd = std::string(VCMP_CLI) + " generate --suite lp --per-bin 1 --seed 3 -o " + out.string() + " > /dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_EQ(read(out.string()).size(), 11u);
@@ -137,7 +138,7 @@ TEST(GeneratedSuites, GenerateWritesTheSameKindOfFile) {
 
 TEST(GeneratedSuites, PositionOnlySuitesRelaxTheRotation) {
   for (const char* suite : {"lp", "lpo", "pp", "ppo"}) {
-    const fs::path dir = fs::temp_directory_path() / (std::string("vcmp_generated_") + suite);
+    const fs::path dir = fs::temp_directory_path() / ("vcmp_generated_" + std::string(suite) + "_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     const std::string cmd = std::string(VCMP_CLI) + " bench --suite " + suite + " --limit 1 --planners vcmp --timeout 2 -o " +
                             dir.string() + " > /dev/null 2>&1";

@@ -1,6 +1,7 @@
 // Planning with the Panda: the shipped examples, McVAMP plane problems, generated problems,
 // bad input, and several planners on several threads at once.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -382,7 +383,7 @@ TEST(RobotProblems, ConnectStopsWithoutProgress) {
     "problem_start":[2.91277540120444,-0.9421107045488466,2.0255795678060413,-0.9315318497666638,0.17874337463515258,1.951689293007013,1.3903498055184087],
     "problem_end":[0.6729896739297336,-0.10203720338885512,-0.19788376924737686,-2.5478434930325764,-2.02747288339756,1.3088761840209602,-0.5845510756791635],
     "tsr_lower_bound":[-10.0,-0.0001,-0.0001,-1000.0,-1000.0,-1000.0],"tsr_upper_bound":[10.0,0.0001,0.0001,1000.0,1000.0,1000.0]})");
-  const auto file = std::filesystem::temp_directory_path() / "vcmp_connect_progress.json";
+  const auto file = std::filesystem::temp_directory_path() / ("vcmp_connect_progress_" + std::to_string(::getpid()) + ".json");
   std::ofstream(file) << json::array({rec}).dump();
   const json doc{{"robot", "panda"},
                  {"import", {{"format", "mcvamp-line"}, {"problems", file.string()}, {"index", 0}}},

@@ -592,6 +592,8 @@ void prune_pairs(const Model& m, PackedRobot& R, bool use_cache) {
     const PackedLink &A = R.links[a], &B = R.links[b];
     const PairReach pr = plan.reverse ? transpose(plan.reach) : plan.reach;
     collision::LinkPair P{a, b, static_cast<int>(R.candidates.size()), 0};
+    const float br = A.radius + B.radius;
+    P.rr = br * br;
     for (const auto& [i, parts] : pr) {
       collision::Candidate c{A.begin + i, static_cast<int>(R.partners.size()), 0};
       const float cr = R.r[A.begin + i] + B.radius;
@@ -887,6 +889,7 @@ void CollisionScratch<V>::fit(const CollisionModel& cm) {
   }
   if (groups_placed.size() != R.links.size()) groups_placed.resize(R.links.size());
   if (static_cast<int>(q.size()) != m.dof_count()) q.resize(m.dof_count());
+  fitted = cm.packed_robot_ptr();
 }
 
 // ---- model -----------------------------------------------------------------------------------
@@ -927,7 +930,7 @@ simd::Mask<V> CollisionModel::check_scene(const V* q, CollisionScratch<V>& s, bo
   using M = simd::Mask<V>;
   const PackedRobot& R = *robot_;
   const PackedEnvironment& E = *packed_env_;
-  s.fit(*this);
+  if (s.fitted != robot_) s.fit(*this);
 
   M alive = simd::mask_true<V>();
   for (int j : R.bounded) alive = mask_and(alive, mask_and(q[j] >= V(R.lower[j]), q[j] <= V(R.upper[j])));
@@ -1084,17 +1087,18 @@ simd::Mask<V> CollisionModel::check_scene(const V* q, CollisionScratch<V>& s, bo
   // Link pairs: bounding spheres; then each candidate sphere of A against B's bound; then its
   // partners (the spheres of B it can reach at all) on the lanes where both tests passed.
   for (const collision::LinkPair& P : R.pairs) {
-    const PackedLink &A = R.links[P.a], &B = R.links[P.b];
     const V &bx = s.lx[P.b], &by = s.ly[P.b], &bz = s.lz[P.b];
-    const M hb = mask_and(collision::balls_overlap(s.lx[P.a], s.ly[P.a], s.lz[P.a], bx, by, bz, A.radius + B.radius), alive);
+    const M hb = mask_and(collision::balls_within(s.lx[P.a], s.ly[P.a], s.lz[P.a], bx, by, bz, P.rr), alive);
     if (!simd::any(hb)) continue;
     for (int c = P.begin; c < P.end; ++c) {
       const collision::Candidate& C = R.candidates[c];
       const int i = C.sphere;
       const M h1 = mask_and(collision::balls_within(X[i], Y[i], Z[i], bx, by, bz, C.rr), hb);
       if (!simd::any(h1)) continue;
-      M acc = simd::mask_false<V>();  // one branch per candidate, not per partner
-      for (int k = C.begin; k < C.end; ++k) {
+      // One branch per candidate, not per partner (every candidate has a partner).
+      M acc = collision::balls_within(X[i], Y[i], Z[i], X[R.partners[C.begin]], Y[R.partners[C.begin]], Z[R.partners[C.begin]],
+                                      R.partner_rr[C.begin]);
+      for (int k = C.begin + 1; k < C.end; ++k) {
         const int j = R.partners[k];
         acc = mask_or(acc, collision::balls_within(X[i], Y[i], Z[i], X[j], Y[j], Z[j], R.partner_rr[k]));
       }

@@ -766,6 +766,30 @@ TYPED_TEST(Robot, PenHitsWallAndWithAttachmentsDoesNotChangeTheOriginal) {
   EXPECT_FALSE(bare.explain(q0));
 }
 
+// A scratch made for a model with fewer spheres and links (no attachment) refits itself when it is
+// used with one that has more (and again when the model changes back): the same verdicts as
+// scratches made for each model.
+TYPED_TEST(Robot, OneScratchRefitsForAnotherModel) {
+  using V = TypeParam;
+  constexpr int W = simd::width<V>;
+  const auto model = panda();
+  std::mt19937 rng(31 + W);
+  const auto env = std::make_shared<const Environment>(random_scene(rng, 12));
+  const CollisionModel bare(model, env);
+  const CollisionModel held = bare.with_attachments({pen()});
+  CollisionScratch<V> shared(bare), own_bare(bare), own_held(held);
+  for (int batch = 0; batch < 16; ++batch) {
+    std::vector<std::vector<double>> qs;
+    for (int i = 0; i < W; ++i) qs.push_back(random_configuration(*model, rng));
+    const auto q = pack_lanes<V>(qs);
+    const CollisionModel& cm = batch % 2 == 0 ? held : bare;
+    CollisionScratch<V>& own = batch % 2 == 0 ? own_held : own_bare;
+    EXPECT_EQ(simd::bits<V>(cm.valid(q.data(), shared)), simd::bits<V>(cm.valid(q.data(), own))) << "batch " << batch;
+    EXPECT_EQ(shared.kin.sx.size(), cm.packed_robot().x.size());
+    EXPECT_EQ(shared.lx.size(), cm.packed_robot().links.size());
+  }
+}
+
 TYPED_TEST(Robot, AttachmentTouchLinks) {
   using V = TypeParam;
   const auto model = panda();

@@ -109,6 +109,7 @@ struct Candidate {  // a sphere of link A and the spheres of link B it can reach
 };
 struct LinkPair {  // links a, b whose spheres can touch within the joint limits: candidates[begin, end)
   int a = 0, b = 0, begin = 0, end = 0;
+  float rr = 0;  // (a's bounding radius + b's)^2
 };
 struct PackedRobot {
   std::vector<PackedLink> links;                              // robot collision links, then attachments
@@ -141,7 +142,11 @@ struct CollisionScratch {
   std::vector<V> q;                          // configurations for motion validation
   std::vector<int> order;                    // coarse-to-fine batch order
   std::vector<std::pair<int, int>> spans;
+  // The packed robot the members were last sized for: checks skip fit() while it is unchanged
+  // (held, so that its address cannot be reused by another robot).
+  std::shared_ptr<const collision::PackedRobot> fitted;
   explicit CollisionScratch(const CollisionModel& cm);
+  /// Sizes the members for cm's robot (checks call it when the robot differs from the last one).
   void fit(const CollisionModel& cm);
 };
 
@@ -188,6 +193,7 @@ class CollisionModel {
   void world_spheres(std::span<const double> q, std::vector<Vec3d>& centres, std::vector<double>& radii, KinematicsData<double>& kin) const;
 
   const collision::PackedRobot& packed_robot() const { return *robot_; }
+  std::shared_ptr<const collision::PackedRobot> packed_robot_ptr() const { return robot_; }
   const collision::PackedEnvironment& packed_environment() const { return *packed_env_; }
 
  private:

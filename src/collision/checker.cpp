@@ -939,21 +939,30 @@ simd::Mask<V> CollisionModel::check_scene(const V* q, CollisionScratch<V>& s, bo
   forward_kinematics_spheres(*model_, q, s.kin);
   const V *X = s.kin.sx.data(), *Y = s.kin.sy.data(), *Z = s.kin.sz.data();
   const int nl = static_cast<int>(R.links.size());
-  for (int l = 0; l < nl; ++l) {
+  // Attachment spheres (after the robot links), then every link's bound. Pointers in locals: a
+  // vector store may alias any memory, so members would be loaded again after each store.
+  for (int l = static_cast<int>(model_->collision_links.size()); l < nl; ++l) {
     const PackedLink& L = R.links[l];
-    const Transform<V>& t = s.kin.body_pose[L.body];
-    if (L.attachment) place_attachment(R, L, t, s.kin.sx.data(), s.kin.sy.data(), s.kin.sz.data());
-    if (L.bound_a >= 0) {  // on the segment between two of its spheres
-      const int a = L.bound_a, b = L.bound_b;
-      const V w(L.bound_w);
-      s.lx[l] = simd::fma(w, X[a] - X[b], X[b]);
-      s.ly[l] = simd::fma(w, Y[a] - Y[b], Y[b]);
-      s.lz[l] = simd::fma(w, Z[a] - Z[b], Z[b]);
-    } else {
-      const Vec3<V> c = place(t, L.c[0], L.c[1], L.c[2]);
-      s.lx[l] = c.x;
-      s.ly[l] = c.y;
-      s.lz[l] = c.z;
+    place_attachment(R, L, s.kin.body_pose[L.body], s.kin.sx.data(), s.kin.sy.data(), s.kin.sz.data());
+  }
+  {
+    V *lx = s.lx.data(), *ly = s.ly.data(), *lz = s.lz.data();
+    const PackedLink* links = R.links.data();
+    const Transform<V>* pose = s.kin.body_pose.data();
+    for (int l = 0; l < nl; ++l) {
+      const PackedLink& L = links[l];
+      if (L.bound_a >= 0) {  // on the segment between two of its spheres
+        const int a = L.bound_a, b = L.bound_b;
+        const V w(L.bound_w);
+        lx[l] = simd::fma(w, X[a] - X[b], X[b]);
+        ly[l] = simd::fma(w, Y[a] - Y[b], Y[b]);
+        lz[l] = simd::fma(w, Z[a] - Z[b], Z[b]);
+      } else {
+        const Vec3<V> c = place(pose[L.body], L.c[0], L.c[1], L.c[2]);
+        lx[l] = c.x;
+        ly[l] = c.y;
+        lz[l] = c.z;
+      }
     }
   }
   // Removes hit lanes; true when checking can stop.

@@ -44,6 +44,32 @@ inline std::string with_floating_root(const std::string& urdf, const std::string
   return urdf.substr(0, at) + joint + urdf.substr(at);
 }
 
+/// A chain whose joint origins turn by every one of the 24 rotations that permute the axes with
+/// signs (rpy in multiples of pi / 2), on revolute, fixed and prismatic joints in turn, each
+/// link with a collision sphere: every signed-permutation path of the kinematics.
+inline std::string permuted_chain_urdf() {
+  static const int rpy[24][3] = {{0, 0, 0},   {0, 2, 2},   {0, 2, 0},  {0, 0, 2},  {-1, 2, 2},  {-1, 0, 0},   {-1, 2, 0},  {-1, 0, 2},
+                                 {0, 2, -1},  {0, 0, 1},   {0, 0, -1}, {0, 2, 1},  {-1, 2, -1}, {-1, 0, 1},   {-1, 2, 1},  {-1, 0, -1},
+                                 {-1, -1, 0}, {-1, -1, 2}, {-1, 1, 2}, {-1, 1, 0}, {-1, -1, 1}, {-1, -1, -1}, {-1, 1, -1}, {-1, 1, 1}};
+  static const char* types[4] = {"revolute", "revolute", "fixed", "prismatic"};
+  std::ostringstream u;
+  u.precision(17);
+  const double h = 1.5707963267948966;
+  u << "<robot name=\"permuted_chain\"><link name=\"l0\"/>";
+  for (int i = 0; i < 24; ++i) {
+    const std::string type = types[i % 4];
+    u << "<link name=\"l" << i + 1
+      << "\"><collision><origin xyz=\"0.01 -0.02 0.03\"/><geometry><sphere radius=\"0.02\"/></geometry></collision></link>"
+      << "<joint name=\"j" << i + 1 << "\" type=\"" << type << "\"><parent link=\"l" << i << "\"/><child link=\"l" << i + 1 << "\"/>"
+      << "<origin xyz=\"" << 0.01 * (i % 3) << " " << -0.02 * (i % 2) << " 0.05\" rpy=\"" << rpy[i][0] * h << " " << rpy[i][1] * h << " "
+      << rpy[i][2] * h << "\"/>";
+    if (type != "fixed") u << "<axis xyz=\"0 0 1\"/><limit lower=\"-2.5\" upper=\"2.5\" effort=\"1\" velocity=\"1\"/>";
+    u << "</joint>";
+  }
+  u << "</robot>";
+  return u.str();
+}
+
 inline Robot make_robot(const std::string& name) {
   auto from_file = [&](const std::string& path, const std::string& srdf) {
     Model m = load_urdf(path, srdf);
@@ -65,6 +91,9 @@ inline Robot make_robot(const std::string& name) {
     r.urdf = with_floating_root(read_text(shared("robots/g1/g1_29dof.urdf")), "pelvis");
     r.model = load_urdf_string(r.urdf, "g1_29dof.urdf + floating_base_joint");
     r.base_link = "pelvis";
+  } else if (name == "permuted_chain") {
+    r.urdf = permuted_chain_urdf();
+    r.model = load_urdf_string(r.urdf, "permuted_chain (test)");
   }
   r.name = name;
   r.floating = r.model.floating_base;

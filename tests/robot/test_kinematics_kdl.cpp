@@ -4,6 +4,7 @@
 // RPY convention, KDL::Rotation::RPY(roll, pitch, yaw) = Rz(yaw) Ry(pitch) Rx(roll).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <kdl/jntarray.hpp>
 #include <kdl/treefksolverpos_recursive.hpp>
@@ -11,6 +12,7 @@
 #include <kdl_parser/kdl_parser.hpp>
 #include <map>
 #include <memory>
+#include <set>
 
 #include "reference.hpp"
 
@@ -272,7 +274,28 @@ TEST(KinematicsStructure, RobotsUnderTestCoverPermutedAndGeneralOrigins) {
   EXPECT_GT(digit.second, 0);
 }
 
+// The synthetic chain (its KDL comparison below) puts every column permutation of a joint origin
+// on a body chained to its parent, with and without negated columns (fixed joints merge into the
+// next origin, so not all 24 signed ones are left).
+TEST(KinematicsStructure, PermutedChainChainsEveryColumnPermutation) {
+  const Robot r = make_robot("permuted_chain");
+  const KinematicsData<float> d(r.model);
+  std::set<std::array<int, 3>> permutations;
+  int flipped = 0, folded = 0;
+  for (const int b : d.moving) {
+    const auto& st = d.steps[b];
+    if (!st.chained || st.src[0] < 0 || st.src[1] < 0 || st.src[2] < 0) continue;
+    permutations.insert({st.src[0], st.src[1], st.src[2]});
+    flipped += st.flip != 0;
+    folded += st.fold != 0;
+  }
+  EXPECT_EQ(permutations.size(), 6u);
+  EXPECT_GT(flipped, 0);
+  EXPECT_GT(folded, 0);
+}
+
 INSTANTIATE_TEST_SUITE_P(Robots, KdlTest, ::testing::ValuesIn(robot_names()), [](const auto& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(Synthetic, KdlTest, ::testing::Values(std::string("permuted_chain")), [](const auto& info) { return info.param; });
 
 }  // namespace
 }  // namespace vcmp::test

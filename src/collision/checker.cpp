@@ -595,6 +595,7 @@ void prune_pairs(const Model& m, PackedRobot& R, bool use_cache) {
     const float br = A.radius + B.radius;
     P.rr = br * br;
     for (const auto& [i, parts] : pr) {
+      if (parts.empty()) continue;  // check_scene relies on every candidate having a partner
       collision::Candidate c{A.begin + i, static_cast<int>(R.partners.size()), 0};
       const float cr = R.r[A.begin + i] + B.radius;
       c.rr = cr * cr;

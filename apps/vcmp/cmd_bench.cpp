@@ -42,6 +42,7 @@ namespace fs = std::filesystem;
 struct BenchOptions {
   std::string suite, problems, format, scene, robot, srdf, out;
   bool keep_orientation = false, save_paths = false, stats = false;
+  bool reload = false;  // every problem loaded afresh (its file parsed, the robot loaded), as before the LoadCache
   long limit = 0, first = 0, baseline_limit = 0;
   long seeds = -1;  // whole-body: seeds per task (unset: 30); Panda suites: vcmp runs per problem (unset: 1)
   int threads = 1;
@@ -370,9 +371,13 @@ int run(const BenchOptions& o) {
       for (long k = 0; k < repeats; ++k)
         items.push_back({i, i - o.first, -1, o.seed + i + static_cast<std::uint64_t>(k) * total, repeats > 1 ? k : -1});
   }
+  // The problems of a suite file share one parse of it and one robot model, as a program that plans
+  // in many scenes loads its robot once (and no multi-megabyte parse runs between two timed plans).
+  LoadCache cache;
   auto load_item = [&](const Item& it) -> std::shared_ptr<const Problem> {
     if (it.task >= 0) return task_problems[it.task];
-    return std::make_shared<const Problem>(load_problem_string(problem_doc(spec, o, it.index).dump(), spec.problems, ".", o.set));
+    return std::make_shared<const Problem>(
+        load_problem_string(problem_doc(spec, o, it.index).dump(), spec.problems, ".", o.set, o.reload ? nullptr : &cache));
   };
   // (item, planner) jobs; the OMPL planners only on the first --baseline-limit problems (or seeds).
   std::vector<std::pair<std::size_t, std::string>> jobs;
@@ -465,6 +470,7 @@ int run(const BenchOptions& o) {
   meta["selection"] = "first " + std::to_string(o.first) + ", limit " + (o.limit > 0 ? std::to_string(o.limit) : std::string("none"));
   meta["robot"] = !spec.tasks.empty() ? "from the problem files" : o.robot.empty() ? "panda (built-in)" : o.robot;
   meta["planners"] = planners;
+  meta["problem_loading"] = o.reload ? "every problem afresh (--reload)" : "one parse per file, one robot model per run";
   meta["timeout_s"] = o.timeout;
   meta["threads"] = o.threads;
   meta["keep_orientation"] = o.keep_orientation || spec.keep_orientation;
@@ -531,6 +537,9 @@ const Register bench{
                     "OMPL's own ProjectedStateSampler (clamps projected samples to the bounds, off the manifold)");
        app.add_option("--seed", o->seed, "Base seed (problem or seed i uses seed + i)")->capture_default_str();
        app.add_flag("--save-paths", o->save_paths, "Store every path in results.jsonl");
+       app.add_flag("--reload", o->reload,
+                    "Load every problem afresh (parse its file, load the robot) instead of once per run: the harness "
+                    "of runs before 2026-12-18 16:00 UTC, for comparing with their figures");
        app.add_flag("--stats", o->stats, "Store the vcmp planners' counters (PlannerStats) in results.jsonl as \"stats\"");
        app.add_option("-o,--out", o->out, "Output directory (default: bench-<suite>)");
        app.add_option("--set", o->set, "key=value planner setting overrides");

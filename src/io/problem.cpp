@@ -3,6 +3,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -19,6 +21,14 @@
 #endif
 
 namespace vcmp {
+
+struct LoadCache::Impl {
+  std::mutex mu;
+  std::map<std::string, std::shared_ptr<const nlohmann::json>> files;
+  std::map<std::string, std::shared_ptr<const Model>> robots;
+};
+LoadCache::LoadCache() : impl_(std::make_unique<Impl>()) {}
+LoadCache::~LoadCache() = default;
 
 namespace {
 
@@ -112,6 +122,27 @@ json read_json(const std::string& path, const std::string& what) {
   } catch (const json::exception& e) {
     throw Error(path + ": malformed JSON: " + e.what());
   }
+}
+
+/// read_json, parsed once per cache.
+std::shared_ptr<const json> read_json_shared(const std::string& path, const std::string& what, LoadCache* cache) {
+  if (!cache) return std::make_shared<const json>(read_json(path, what));
+  auto& c = cache->impl();
+  std::lock_guard<std::mutex> lock(c.mu);
+  auto& slot = c.files[path];
+  if (!slot) slot = std::make_shared<const json>(read_json(path, what));
+  return slot;
+}
+
+/// A robot model by key (its files), loaded once per cache.
+template <class Load>
+std::shared_ptr<const Model> shared_robot(const std::string& key, LoadCache* cache, Load&& load) {
+  if (!cache) return std::make_shared<const Model>(load());
+  auto& c = cache->impl();
+  std::lock_guard<std::mutex> lock(c.mu);
+  auto& slot = c.robots[key];
+  if (!slot) slot = std::make_shared<const Model>(load());
+  return slot;
 }
 
 // "${VCMP_SHARED_DIR}/..." names the read-only data folder: the environment variable
@@ -286,10 +317,10 @@ void finish(Problem& p, const std::vector<std::string>& overrides) {
 // ---- McVAMP importers -------------------------------------------------------------------------
 // plane/line: an array of {cuboid_obstacles, eef_transforms (wTr), eef_transforms_ref_frame_w_world
 // (rTe), tsr_lower_bound, tsr_upper_bound, problem_start, problem_end[, problem_number, ...]}.
-void import_plane_line(Problem& p, const Node& imp, const std::string& base, const std::string& eef) {
+void import_plane_line(Problem& p, const Node& imp, const std::string& base, const std::string& eef, LoadCache* cache) {
   const std::string file = resolve(base, imp.need("problems").string());
-  const json data = read_json(file, "McVAMP problem list");
-  const Node list{data, file, ""};
+  const auto data = read_json_shared(file, "McVAMP problem list", cache);
+  const Node list{*data, file, ""};
   const std::size_t n = list.array();
   const long index = imp.has("index") ? imp["index"].integer() : 0;
   if (index < 0 || static_cast<std::size_t>(index) >= n)
@@ -317,17 +348,17 @@ void import_plane_line(Problem& p, const Node& imp, const std::string& base, con
 
 // maze: problems = array of {problem_start, problem_end, start_eef_pos, goal_eef_pos}; scene =
 // {cuboids, attachment {link, offset_in_link, spheres}, task_space_region {eef_to_offset_rTe, world_to_reference_wTr, lower, upper}}.
-void import_maze(Problem& p, const Node& imp, const std::string& base, const std::string& eef) {
+void import_maze(Problem& p, const Node& imp, const std::string& base, const std::string& eef, LoadCache* cache) {
   const std::string file = resolve(base, imp.need("problems").string());
   const std::string scene_file = resolve(base, imp.need("scene").string());
-  const json data = read_json(file, "McVAMP maze problem list");
-  const json scene = read_json(scene_file, "McVAMP maze scene");
-  const Node list{data, file, ""};
+  const auto data = read_json_shared(file, "McVAMP maze problem list", cache);
+  const auto scene = read_json_shared(scene_file, "McVAMP maze scene", cache);
+  const Node list{*data, file, ""};
   const long index = imp.has("index") ? imp["index"].integer() : 0;
   if (index < 0 || static_cast<std::size_t>(index) >= list.array())
     imp["index"].fail("is " + std::to_string(index) + ", but '" + file + "' has " + std::to_string(list.array()) + " problems");
   const Node o = list.at(static_cast<std::size_t>(index));
-  const Node s{scene, scene_file, ""};
+  const Node s{*scene, scene_file, ""};
   try {
     p.environment = std::make_shared<Environment>(load_scene_file(scene_file));
     p.attachments = load_scene_attachments(scene_file, *p.model);
@@ -346,7 +377,8 @@ void import_maze(Problem& p, const Node& imp, const std::string& base, const std
   p.goal_given = o.need("problem_end").numbers(p.model->dof_count());
 }
 
-Problem parse(const json& doc, const std::string& source, const std::string& base, const std::vector<std::string>& overrides) {
+Problem parse(const json& doc, const std::string& source, const std::string& base, const std::vector<std::string>& overrides,
+              LoadCache* cache = nullptr) {
   Problem p;
   p.source = source;
   const Node root{doc, source, ""};
@@ -360,7 +392,8 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
         const std::string name = r.string();
         const auto names = builtin_robots();
         const bool builtin = std::find(names.begin(), names.end(), name) != names.end();
-        p.model = std::make_shared<Model>(load_robot(builtin ? name : resolve(base, name)));
+        const std::string spec = builtin ? name : resolve(base, name);
+        p.model = shared_robot("robot:" + spec, cache, [&] { return load_robot(spec); });
       } else {
         r.object({"urdf", "srdf", "floating_base"});
         const std::string urdf = resolve(base, r.need("urdf").string()), srdf = r.has("srdf") ? resolve(base, r["srdf"].string()) : "";
@@ -382,14 +415,14 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
           if (!srdf.empty()) apply_srdf(m, srdf);
           p.model = std::make_shared<Model>(std::move(m));
         } else {
-          p.model = std::make_shared<Model>(load_urdf(urdf, srdf));
+          p.model = shared_robot("urdf:" + urdf + "\nsrdf:" + srdf, cache, [&] { return load_urdf(urdf, srdf); });
         }
       }
     } catch (const Error& e) {
       throw Error(r.where() + ": " + e.what());
     }
   } else if (root.has("import")) {
-    p.model = std::make_shared<Model>(load_robot("panda"));
+    p.model = shared_robot("robot:panda", cache, [] { return load_robot("panda"); });
   } else {
     root.fail("is missing the required key 'robot'");
   }
@@ -419,10 +452,10 @@ Problem parse(const json& doc, const std::string& source, const std::string& bas
     const std::string format = imp.need("format").string();
     if (format == "mcvamp-plane" || format == "mcvamp-line") {
       if (imp.has("scene")) imp["scene"].fail("is only used by the mcvamp-maze format");
-      import_plane_line(p, imp, base, e);
+      import_plane_line(p, imp, base, e, cache);
     } else if (format == "mcvamp-maze") {
       if (imp.has("keep_orientation")) imp["keep_orientation"].fail("is only used by the mcvamp-plane/line formats");
-      import_maze(p, imp, base, e);
+      import_maze(p, imp, base, e, cache);
     } else {
       imp["format"].fail("is '" + format + "'; expected mcvamp-plane, mcvamp-line or mcvamp-maze");
     }
@@ -508,14 +541,14 @@ std::string settings_json(const Problem& p) {
 }
 
 Problem load_problem_string(const std::string& text, const std::string& source, const std::string& base_dir,
-                            const std::vector<std::string>& overrides) {
+                            const std::vector<std::string>& overrides, LoadCache* cache) {
   json doc;
   try {
     doc = json::parse(text);
   } catch (const json::exception& e) {
     throw Error(source + ": malformed JSON: " + e.what());
   }
-  return parse(doc, source, base_dir, overrides);
+  return parse(doc, source, base_dir, overrides, cache);
 }
 
 Problem load_problem(const std::string& path, const std::vector<std::string>& overrides) {

@@ -189,6 +189,31 @@ TEST(BenchSmoke, StatsOption) {
   EXPECT_FALSE(records(dir).at(0).contains("stats"));
 }
 
+// Problems loaded once per file and robot (the default) or afresh each (--reload): the same runs.
+TEST(BenchSmoke, ReloadGivesTheSameRuns) {
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_reload_" + std::to_string(::getpid()));
+  for (const std::string suite : {"maze --first 8 --limit 2", "pp --first 30 --limit 3"}) {
+    SCOPED_TRACE(suite);
+    std::vector<nlohmann::json> runs[2];
+    for (int reload = 0; reload < 2; ++reload) {
+      fs::remove_all(dir);
+      ASSERT_EQ(
+          run("bench --suite " + suite + " --planners vcmp --timeout 3 --seed 4" + (reload ? " --reload" : "") + " -o " + dir.string()), 0);
+      runs[reload] = records(dir);
+      std::ifstream m(dir / "meta.json");
+      EXPECT_EQ(nlohmann::json::parse(m).at("problem_loading").get<std::string>().find("--reload") != std::string::npos, reload == 1);
+    }
+    ASSERT_EQ(runs[0].size(), runs[1].size());
+    ASSERT_FALSE(runs[0].empty());
+    for (std::size_t k = 0; k < runs[0].size(); ++k) {
+      const auto &a = runs[0][k], &b = runs[1][k];
+      for (const char* key : {"index", "obstacles", "solved", "valid", "iterations", "nodes", "path_cost", "simplified_cost"})
+        EXPECT_EQ(a.at(key), b.at(key)) << key << ": " << a.dump() << " / " << b.dump();
+    }
+  }
+  fs::remove_all(dir);
+}
+
 TEST(BenchSmoke, ReproduceScriptQuickMode) {
   const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_quick_" + std::to_string(::getpid()));
   fs::remove_all(dir);

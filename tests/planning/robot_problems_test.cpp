@@ -148,6 +148,51 @@ TEST(RobotProblems, McvampMazeImports) {
   EXPECT_FALSE(p.collision->explain(p.start).has_value());
 }
 
+// A LoadCache (vcmp bench's loader) parses each imported file once and shares one robot model per
+// robot; the problems it gives are the uncached ones: same endpoints, scene, constraint, plans.
+TEST(RobotProblems, LoadCacheGivesTheSameProblems) {
+  LoadCache cache;
+  const std::string spherized = std::string(VCMP_SHARED_DIR) + "/robots/panda/panda_spherized.urdf";
+  struct Case {
+    std::string text;
+    int robot;  // 0: built-in Panda, 1: spherized URDF
+  };
+  std::vector<Case> cases;
+  for (int index : {0, 17, 64})
+    cases.push_back({R"({"import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp + R"(plane_problems_sample.json", "index": )" +
+                         std::to_string(index) + "}}",
+                     0});
+  for (int index : {1, 9})
+    cases.push_back({R"({"import": {"format": "mcvamp-maze", "problems": ")" + kMcvamp + R"(maze_pen_problems.json", "scene": ")" +
+                         kMcvamp + R"(maze_scene.json", "index": )" + std::to_string(index) + "}}",
+                     0});
+  cases.push_back({R"({"robot": ")" + spherized + R"(", "import": {"format": "mcvamp-plane", "problems": ")" + kMcvamp +
+                       R"(plane_problems_sample.json", "index": 17}})",
+                   1});
+  const Model* shared[2] = {nullptr, nullptr};
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    SCOPED_TRACE(k);
+    const Problem a = load_problem_string(cases[k].text, "import.json", kExamples, {"seed=5", "time_limit=5"});
+    const Problem b = load_problem_string(cases[k].text, "import.json", kExamples, {"seed=5", "time_limit=5"}, &cache);
+    const Model*& m = shared[cases[k].robot];
+    if (!m) m = b.model.get();
+    EXPECT_EQ(b.model.get(), m);  // one model per robot
+    EXPECT_EQ(a.model->dof_count(), b.model->dof_count());
+    EXPECT_EQ(a.model->spheres.size(), b.model->spheres.size());
+    EXPECT_EQ(a.start, b.start);
+    EXPECT_EQ(a.goal, b.goal);
+    EXPECT_EQ(a.environment->size(), b.environment->size());
+    EXPECT_EQ(a.attachments.size(), b.attachments.size());
+    EXPECT_EQ(a.constraints->rows(), b.constraints->rows());
+    const auto ra = plan(a), rb = plan(b);
+    ASSERT_TRUE(ra.solved() && rb.solved()) << ra.reason << " / " << rb.reason;
+    EXPECT_EQ(ra.iterations, rb.iterations);
+    EXPECT_EQ(ra.path, rb.path);
+  }
+  EXPECT_NE(shared[0], shared[1]);  // the URDF's model is its own
+  EXPECT_NE(shared[0]->spheres.size(), shared[1]->spheres.size());
+}
+
 // A problem's environment may be a scene file: its obstacles and attachments are the problem's,
 // exactly as the scene reader gives them; inline scenes and "attachments" use the same format.
 TEST(RobotProblems, EnvironmentFromASceneFile) {

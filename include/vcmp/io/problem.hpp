@@ -33,13 +33,30 @@ struct Problem {
   }
 };
 
+/// Shared by the loads of many problems (a benchmark run's): each JSON file they import is parsed
+/// once, and each robot model is loaded once and shared by the problems (models are immutable).
+/// Thread-safe. Files are not re-read, so a cache must not outlive changes to them.
+class LoadCache {
+ public:
+  LoadCache();
+  ~LoadCache();
+  LoadCache(const LoadCache&) = delete;
+  LoadCache& operator=(const LoadCache&) = delete;
+  struct Impl;
+  Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 /// Reads a problem file; `overrides` are "key=value" planner/projection settings applied last.
 /// Throws vcmp::Error naming the file and field on bad input, and when the start or goal
 /// collides or is not near the manifold (naming the obstacle/constraint and by how much).
 Problem load_problem(const std::string& path, const std::vector<std::string>& overrides = {});
 /// Same, from JSON text; relative paths inside resolve against `base_dir`.
+/// `cache` (optional) shares parsed files and robot models with other loads.
 Problem load_problem_string(const std::string& json_text, const std::string& source, const std::string& base_dir,
-                            const std::vector<std::string>& overrides = {});
+                            const std::vector<std::string>& overrides = {}, LoadCache* cache = nullptr);
 
 /// Applies one "key=value" setting (planner or projection.*); throws Error naming the key.
 void apply_setting(Problem& p, const std::string& key_value);

@@ -230,10 +230,11 @@ void set_bound(PackedLink& l, const Vec3d& c, double r) {
 // sphere b), if that bound is at most kBoundSlack larger than the given one (centre c, radius): the
 // checker then finds its world centre from the two spheres' world centres (3 subtractions and 3 FMAs
 // instead of placing a body-frame point: 9 FMAs and 12 loads; 512-bit FMAs are the scarce resource
-// on AVX-512 machines that execute them in two halves). All Panda links but panda_link6 (0.4 mm
-// larger) and the maze's pen get one, up to 1.8 mm smaller than the box-centred bound. The radius is
-// that of the float centre, with set_bound's margin. False (nothing changed) if there is none.
-constexpr double kBoundSlack = 1e-4;  // a segment bound may be this much larger (m)
+// on AVX-512 machines that execute them in two halves), and the checker need not store the body's
+// pose for it (see pose_bodies in pack_robot). All Panda links get one (panda_link6's is 0.4 mm
+// larger than its box-centred bound, the others up to 1.8 mm smaller), as does the maze's pen. The
+// radius is that of the float centre, with set_bound's margin. False (nothing changed) if there is none.
+constexpr double kBoundSlack = 1e-3;  // a segment bound may be this much larger (m)
 bool segment_bound(const PackedRobot& R, std::span<const int> spheres, float (&c)[3], float& radius, int& a_out, int& b_out, float& w_out) {
   if (spheres.empty()) return false;
   auto at = [&](int i) { return Vec3d{R.x[i], R.y[i], R.z[i]}; };
@@ -786,6 +787,15 @@ std::shared_ptr<const PackedRobot> pack_robot(const Model& m, const std::vector<
   for (const float r : R.r) R.r2.push_back(r * r);
   make_groups(R);
   make_boxes(R);
+  // Bodies whose pose the checker reads: attachments, groups and bounds not on a segment between
+  // two spheres are placed from it. Only these poses are stored; links on other bodies get the cube
+  // around their bounding sphere as their world box (a pose fewer to store per body: the Panda's
+  // links 1-4, which seldom reach an obstacle in the maze).
+  std::set<int> pose_bodies;
+  for (const PackedLink& L : R.links)
+    if (L.attachment || L.bound_a < 0 || L.group_begin != L.group_end) pose_bodies.insert(L.body);
+  R.pose_bodies.assign(pose_bodies.begin(), pose_bodies.end());
+  for (PackedLink& L : R.links) L.posed = pose_bodies.count(L.body) > 0;
 
   const float inf = std::numeric_limits<float>::infinity();
   for (int j = 0; j < m.dof_count(); ++j) {
@@ -889,6 +899,7 @@ void CollisionScratch<V>::fit(const CollisionModel& cm) {
     gz.resize(R.groups.size());
   }
   if (groups_placed.size() != R.links.size()) groups_placed.resize(R.links.size());
+  for (const int b : R.pose_bodies) kin.keep_pose(b);
   if (static_cast<int>(q.size()) != m.dof_count()) q.resize(m.dof_count());
   fitted = cm.packed_robot_ptr();
 }
@@ -937,7 +948,7 @@ simd::Mask<V> CollisionModel::check_scene(const V* q, CollisionScratch<V>& s, bo
   for (int j : R.bounded) alive = mask_and(alive, mask_and(q[j] >= V(R.lower[j]), q[j] <= V(R.upper[j])));
   if (stop_at_first ? !simd::all(alive) : !simd::any(alive)) return alive;
 
-  forward_kinematics_spheres(*model_, q, s.kin);
+  forward_kinematics_sphere_centres(*model_, q, s.kin);
   const V *X = s.kin.sx.data(), *Y = s.kin.sy.data(), *Z = s.kin.sz.data();
   const int nl = static_cast<int>(R.links.size());
   // Attachment spheres (after the robot links), then every link's bound. Pointers in locals: a
@@ -1032,15 +1043,22 @@ simd::Mask<V> CollisionModel::check_scene(const V* q, CollisionScratch<V>& s, bo
       // The link's bounding sphere against the root box, then the link's world box (of its balls)
       // against the nodes' and the obstacles' boxes.
       if (!simd::any(mask_and(collision::ball_touches_box(root.c, root.h, s.lx[l], s.ly[l], s.lz[l], L.radius), alive))) continue;
-      const Transform<V>& t = s.kin.body_pose[L.body];
-      const Vec3<V> bc = place(t, L.bc[0], L.bc[1], L.bc[2]);
-      V half[3];
-      for (int k = 0; k < 3; ++k)
-        half[k] = simd::fma(simd::abs(t.r[3 * k]), V(L.bh[0]),
-                            simd::fma(simd::abs(t.r[3 * k + 1]), V(L.bh[1]), simd::abs(t.r[3 * k + 2]) * V(L.bh[2]))) +
-                  V(static_cast<float>(kBoxPad));
-      const V lox = bc.x - half[0], loy = bc.y - half[1], loz = bc.z - half[2];
-      const V hix = bc.x + half[0], hiy = bc.y + half[1], hiz = bc.z + half[2];
+      V lox, loy, loz, hix, hiy, hiz;
+      if (L.posed) {
+        const Transform<V>& t = s.kin.body_pose[L.body];
+        const Vec3<V> bc = place(t, L.bc[0], L.bc[1], L.bc[2]);
+        V half[3];
+        for (int k = 0; k < 3; ++k)
+          half[k] = simd::fma(simd::abs(t.r[3 * k]), V(L.bh[0]),
+                              simd::fma(simd::abs(t.r[3 * k + 1]), V(L.bh[1]), simd::abs(t.r[3 * k + 2]) * V(L.bh[2]))) +
+                    V(static_cast<float>(kBoxPad));
+        lox = bc.x - half[0], loy = bc.y - half[1], loz = bc.z - half[2];
+        hix = bc.x + half[0], hiy = bc.y + half[1], hiz = bc.z + half[2];
+      } else {  // the cube around the bounding sphere (its radius has kPad >= kBoxPad in it)
+        const V h(L.radius);
+        lox = s.lx[l] - h, loy = s.ly[l] - h, loz = s.lz[l] - h;
+        hix = s.lx[l] + h, hiy = s.ly[l] + h, hiz = s.lz[l] + h;
+      }
       // Obstacle k whose box touches some lane's link box (on lanes `alive`): true when checking can stop.
       auto obstacle = [&](int k) __attribute__((always_inline)) {
         const collision::PackedObstacle& o = E.obstacles[k];

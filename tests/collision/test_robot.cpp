@@ -208,9 +208,24 @@ TEST(Robot, SphereGroupsCoverTheirLinks) {
   EXPECT_EQ(grouped, 2);  // panda_link5 (12 spheres), panda_hand (18); the pen (9) has none
 }
 
+// The checker stores only the poses it reads (the pen's body, panda_link5's for its groups); links on
+// other bodies are culled with the cube around their bounding sphere (verdicts: the FCL and
+// brute-force tests here).
+TEST(Robot, OnlyNeededPosesAreStored) {
+  const CollisionModel cm(panda(), std::make_shared<const Environment>(), {pen()});
+  const auto& R = cm.packed_robot();
+  std::set<std::string> posed;
+  for (const auto& L : R.links)
+    if (L.posed) posed.insert(L.name);
+  EXPECT_EQ(posed, (std::set<std::string>{"panda_link5", "panda_link7", "panda_hand", "panda_leftfinger", "panda_rightfinger", "pen"}));
+  EXPECT_EQ(R.pose_bodies.size(), 2u);
+  for (const auto& L : R.links)
+    EXPECT_EQ(L.posed, std::find(R.pose_bodies.begin(), R.pose_bodies.end(), L.body) != R.pose_bodies.end()) << L.name;
+}
+
 // A link's bound with its centre on the segment between two of its spheres (the checker finds it from
 // their world centres): it contains every sphere of the link at random configurations, and it is
-// used for all Panda links but panda_link6 (whose box-centred bound is 0.4 mm smaller) and for the pen.
+// used for all Panda links (panda_link6's is 0.4 mm larger than its box-centred bound) and for the pen.
 TEST(Robot, SegmentBoundsContainTheirLinks) {
   const auto m = panda();
   const CollisionModel cm(m, std::make_shared<const Environment>(), {pen()});
@@ -218,14 +233,14 @@ TEST(Robot, SegmentBoundsContainTheirLinks) {
   int segment = 0;
   for (const auto& L : R.links) {
     if (L.bound_a < 0) {
-      EXPECT_EQ(L.name, "panda_link6");
+      ADD_FAILURE() << L.name << " has no segment bound";
       continue;
     }
     ++segment;
     EXPECT_TRUE(L.bound_a >= L.begin && L.bound_a < L.end && L.bound_b >= L.begin && L.bound_b < L.end) << L.name;
     EXPECT_TRUE(L.bound_w >= 0 && L.bound_w <= 1) << L.name;
   }
-  EXPECT_EQ(segment, static_cast<int>(R.links.size()) - 1);
+  EXPECT_EQ(segment, static_cast<int>(R.links.size()));
   double tightest = 1e9;
   for_random_world_spheres(cm, 11, 2000, [&](const std::vector<double>&, const std::vector<Vec3d>& c, const std::vector<double>& r) {
     for (const auto& L : R.links) {

@@ -98,6 +98,9 @@ struct PackedLink {
   // Bit k: some sphere has a non-zero body-frame coordinate k (attachments are placed with only
   // those terms).
   int axes = 7;
+  // The checker stores its body's pose (PackedRobot::pose_bodies): its world box is placed from
+  // the pose; otherwise it is the cube around its bounding sphere.
+  bool posed = false;
 };
 struct Group {  // a few spheres of one link (nearby along the link) with their bounding sphere
   float c[3], radius;
@@ -118,6 +121,7 @@ struct PackedRobot {
   std::vector<Group> groups;                                  // per link [group_begin, group_end), body frame
   std::vector<int> group_spheres;                             // sphere indices of the groups
   std::vector<int> env_order;                                 // links in the order they are checked against the environment
+  std::vector<int> pose_bodies;                               // bodies whose pose the checker needs (attachments, groups, bounds)
   std::vector<std::pair<int, int>> self_pairs, attach_pairs;  // every pair that is checked (links)
   // The same pairs reduced to the sphere pairs that can come within reach of each other for some
   // joint values within the limits (a conservative bound, see prune_pairs in checker.cpp); attachment
@@ -135,7 +139,8 @@ struct PackedRobot {
 /// from the same robot); it adapts itself if used with a model that has more links.
 template <class V>
 struct CollisionScratch {
-  KinematicsData<V> kin;                     // kin.sx/sy/sz: every sphere centre (world), attachments after the robot's
+  KinematicsData<V> kin;                     // kin.sx/sy/sz: every sphere centre (world), attachments after the robot's;
+                                             // kin.body_pose: only PackedRobot::pose_bodies' are current
   std::vector<V> lx, ly, lz;                 // link bounding-sphere centres (world)
   std::vector<V> gx, gy, gz;                 // group bounding-sphere centres (world), placed when first needed
   std::vector<unsigned char> groups_placed;  // per link, during one check

@@ -59,6 +59,9 @@ struct KinematicsData {
   std::vector<int> sphere;  // program order -> Model sphere index
   std::vector<int> moving;  // the bodies forward_kinematics updates (not constant), in order
 
+  /// Makes forward_kinematics_sphere_centres store body b's pose too.
+  void keep_pose(int b) { steps[b].kept = true; }
+
   explicit KinematicsData(const Model& m)
       : body_pose(m.bodies.size()), sx(m.spheres.size()), sy(m.spheres.size()), sz(m.spheres.size()), moment(m.bodies.size()) {
     constexpr double snap = std::is_same_v<S, float> ? 1e-7 : 0.0;

@@ -539,7 +539,7 @@ const Register bench{
        app.add_flag("--save-paths", o->save_paths, "Store every path in results.jsonl");
        app.add_flag("--reload", o->reload,
                     "Load every problem afresh (parse its file, load the robot) instead of once per run: the harness "
-                    "of runs before 2026-12-18 16:00 UTC, for comparing with their figures");
+                    "of runs before commit 223a969, for comparing with their figures");
        app.add_flag("--stats", o->stats, "Store the vcmp planners' counters (PlannerStats) in results.jsonl as \"stats\"");
        app.add_option("-o,--out", o->out, "Output directory (default: bench-<suite>)");
        app.add_option("--set", o->set, "key=value planner setting overrides");

@@ -124,25 +124,26 @@ json read_json(const std::string& path, const std::string& what) {
   }
 }
 
+/// The cache's entry for key, made by make() when missing (under the cache's lock).
+template <class T, class Make>
+std::shared_ptr<const T> cached(LoadCache& cache, std::map<std::string, std::shared_ptr<const T>>& entries, const std::string& key,
+                                Make&& make) {
+  std::lock_guard<std::mutex> lock(cache.impl().mu);
+  auto& slot = entries[key];
+  if (!slot) slot = std::make_shared<const T>(make());
+  return slot;
+}
+
 /// read_json, parsed once per cache.
 std::shared_ptr<const json> read_json_shared(const std::string& path, const std::string& what, LoadCache* cache) {
-  if (!cache) return std::make_shared<const json>(read_json(path, what));
-  auto& c = cache->impl();
-  std::lock_guard<std::mutex> lock(c.mu);
-  auto& slot = c.files[path];
-  if (!slot) slot = std::make_shared<const json>(read_json(path, what));
-  return slot;
+  auto load = [&] { return read_json(path, what); };
+  return cache ? cached(*cache, cache->impl().files, path, load) : std::make_shared<const json>(load());
 }
 
 /// A robot model by key (its files), loaded once per cache.
 template <class Load>
 std::shared_ptr<const Model> shared_robot(const std::string& key, LoadCache* cache, Load&& load) {
-  if (!cache) return std::make_shared<const Model>(load());
-  auto& c = cache->impl();
-  std::lock_guard<std::mutex> lock(c.mu);
-  auto& slot = c.robots[key];
-  if (!slot) slot = std::make_shared<const Model>(load());
-  return slot;
+  return cache ? cached(*cache, cache->impl().robots, key, load) : std::make_shared<const Model>(load());
 }
 
 // "${VCMP_SHARED_DIR}/..." names the read-only data folder: the environment variable

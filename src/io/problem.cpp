@@ -361,8 +361,8 @@ void import_maze(Problem& p, const Node& imp, const std::string& base, const std
   const Node o = list.at(static_cast<std::size_t>(index));
   const Node s{*scene, scene_file, ""};
   try {
-    p.environment = std::make_shared<Environment>(load_scene_file(scene_file));
-    p.attachments = load_scene_attachments(scene_file, *p.model);
+    p.environment = std::make_shared<Environment>(environment_from_json(*scene, scene_file));  // the scene parsed above
+    p.attachments = attachments_from_json(*scene, *p.model, scene_file);
   } catch (const Error& e) {
     throw Error(imp["scene"].where() + ": " + e.what());
   }

@@ -14,6 +14,11 @@ A planner with several runs of one problem (`vcmp bench --seeds N` on the Panda 
 one OMPL run) enters with its per-problem time = the mean over its successful runs of that problem; a problem
 counts as solved by it when at least one run succeeded (reference_runs_failed_on_both counts the reference's
 failed runs on the problems compared).
+With several runs per problem, the reference's rows also split its runs by order (summary key runs_by_order):
+"first" is each problem's first run (repeat 0: it follows the previous problem's runs, their path checks and this
+problem's loading, so caches hold other data: a cold run), "later" the others (each follows a plan of the same
+problem: warm). The other planners' rows then carry cpu_speedup_by_reference_runs: the three CPU speed-ups with the
+reference's per-problem times taken from its first runs only, or from its later runs only.
 Records with cpu_time_ns (thread CPU time of the planning_time_ns interval: vcmp's planning, OMPL's solve(); records
 before 2026-12-18: vcmp's whole plan() call)
 also give cpu_median_ms / cpu_mean_ms per row and the three speed-ups on CPU time (cpu_speedup_* keys). On a loaded
@@ -80,16 +85,30 @@ def group_of(r):
     return f"{g}/{r['task']}" if r.get("task") else g
 
 
-def per_problem(records, key="planning_time_ns"):
-    """index -> (mean of key in ns over the successful runs, successful runs, runs)."""
+def per_problem(records, key="planning_time_ns", runs=None):
+    """index -> (mean of key in ns over the successful runs, successful runs, runs); runs: "first" (repeat 0) or
+    "later" (repeat > 0) keeps only those runs."""
     by = defaultdict(list)
     for r in records:
-        by[r["index"]].append(r)
+        if runs is None or (r.get("repeat", 0) == 0) == (runs == "first"):
+            by[r["index"]].append(r)
     out = {}
     for i, rs in by.items():
         good = [r[key] for r in rs if ok(r)]
         out[i] = (sum(good) / len(good) if good else None, len(good), len(rs))
     return out
+
+
+def speedups(own, ref, both):
+    """(ratio of medians, ratio of means, per-problem median) of ref's time over own's, on the problems both."""
+    mine = sorted(own[i][0] for i in both)
+    theirs = sorted(ref[i][0] for i in both)
+    return (percentile(mine, 0.5) / max(percentile(theirs, 0.5), 1), (sum(mine) / len(mine)) / max(sum(theirs) / len(theirs), 1),
+            percentile(sorted(own[i][0] / max(ref[i][0], 1) for i in both), 0.5))
+
+
+def solved_in(table):
+    return {i for i, (t, _, _) in table.items() if t is not None}
 
 
 def summarize(records, reference):
@@ -119,6 +138,15 @@ def summarize(records, reference):
                 costs = [r.get("simplified_cost") for r in good if r.get("simplified_cost") is not None]
                 row["mean_simplified_cost"] = sum(costs) / len(costs) if costs else None
                 row["std_simplified_cost"] = std(costs)
+                repeated = b is None and planner == reference and any(r.get("repeat", 0) > 0 for r in rs)
+                if repeated and has_cpu:
+                    row["runs_by_order"] = {}
+                    for order in ("first", "later"):
+                        part = [r for r in good if (r.get("repeat", 0) == 0) == (order == "first")]
+                        c = stats([r["cpu_time_ns"] / 1e6 for r in part])
+                        row["runs_by_order"][order] = {"runs": len([r for r in sel if (r.get("repeat", 0) == 0) == (order == "first")]),
+                                                       "succeeded": len(part), "cpu_median_ms": c["median_ms"],
+                                                       "cpu_mean_ms": c["mean_ms"]}
                 if planner != reference and (suite, reference) in groups and b is None:
                     ref = per_problem(groups[(suite, reference)])
                     own = per_problem(rs)
@@ -140,6 +168,15 @@ def summarize(records, reference):
                             row["cpu_speedup_of_reference_median"] = percentile(mine, 0.5) / max(percentile(theirs, 0.5), 1)
                             row["cpu_speedup_of_reference_mean"] = (sum(mine) / len(mine)) / max(sum(theirs) / len(theirs), 1)
                             row["cpu_speedup_per_problem_median"] = percentile(sorted(oc[i][0] / max(rc[i][0], 1) for i in both), 0.5)
+                            if any(r.get("repeat", 0) > 0 for r in groups[(suite, reference)]):
+                                row["cpu_speedup_by_reference_runs"] = {}
+                                for order in ("first", "later"):
+                                    rs_order = per_problem(groups[(suite, reference)], "cpu_time_ns", order)
+                                    on = sorted(solved_in(rs_order) & solved_in(oc))
+                                    if on:
+                                        m, a, pp = speedups(oc, rs_order, on)
+                                        row["cpu_speedup_by_reference_runs"][order] = {"both_solved": len(on), "median": m, "mean": a,
+                                                                                       "per_problem_median": pp}
                 rows.append(row)
         out["suites"][suite] = rows
     return out
@@ -192,6 +229,25 @@ def report_md(summary, meta):
                     sp = (f"{fmt(r['cpu_speedup_of_reference_median'])}x / {fmt(r['cpu_speedup_of_reference_mean'])}x; "
                           f"{fmt(r['cpu_speedup_per_problem_median'])}x (n={r['both_solved']})")
                 lines.append(f"| {r['planner']} | {fmt(r['cpu_median_ms'])} | {fmt(r['cpu_mean_ms'])} | {sp} |")
+            lines.append("")
+        order_rows = [r for r in cpu_rows if "runs_by_order" in r]
+        if order_rows:
+            others = [r for r in cpu_rows if "cpu_speedup_by_reference_runs" in r]
+            lines += [f"{ref}'s runs by order: the first run of each problem (cold: after the previous problem's runs, their "
+                      "path checks and this problem's loading) and the later ones (warm: each after a plan of the same "
+                      "problem). CPU time; speed-ups with only those runs of " + ref + ":", "",
+                      "| " + " | ".join(["runs", "succeeded", "CPU median ms", "CPU mean ms"] +
+                                        [f"CPU speed-up over {o['planner']} (median / mean; per problem)" for o in others]) + " |",
+                      "|---|---|---|---|" + "---|" * len(others)]
+            for order in ("first", "later"):
+                d = order_rows[0]["runs_by_order"][order]
+                cells = []
+                for o in others:
+                    x = o["cpu_speedup_by_reference_runs"].get(order)
+                    cells.append("—" if x is None else
+                                 f"{fmt(x['median'])}x / {fmt(x['mean'])}x; {fmt(x['per_problem_median'])}x (n={x['both_solved']})")
+                lines.append("| " + " | ".join([order, f"{d['succeeded']}/{d['runs']}", fmt(d['cpu_median_ms']), fmt(d['cpu_mean_ms'])] + cells) +
+                             " |")
             lines.append("")
     return "\n".join(lines) + "\n"
 

@@ -3,6 +3,7 @@
 // results.jsonl, meta.json, summary.json, report.md and CDF plots (tools/bench_report.py).
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -42,9 +43,11 @@ namespace fs = std::filesystem;
 struct BenchOptions {
   std::string suite, problems, format, scene, robot, srdf, out;
   bool keep_orientation = false, save_paths = false, stats = false;
-  bool reload = false;  // every problem loaded afresh (its file parsed, the robot loaded), as before the LoadCache
+  bool reload = false;            // every problem loaded afresh (its file parsed, the robot loaded), as before the LoadCache
+  std::string order = "planner";  // planner: each planner over all problems in turn; problem: all planners per problem
   long limit = 0, first = 0, baseline_limit = 0;
-  long seeds = -1;  // whole-body: seeds per task (unset: 30); Panda suites: vcmp runs per problem (unset: 1)
+  long baseline_seeds = 1;  // Panda suites: runs of each OMPL planner per problem
+  long seeds = -1;          // whole-body: seeds per task (unset: 30); Panda suites: vcmp runs per problem (unset: 1)
   int threads = 1;
   std::string planners = "vcmp,ompl";
   double timeout = 10.0;
@@ -331,8 +334,12 @@ int run(const BenchOptions& o) {
     throw Error("--ompl-interpolation '" + o.ompl_interpolation + "' is unknown (stock, truncated)");
   if (o.ompl_lambda != 0 && !(o.ompl_lambda > 1)) throw Error("--ompl-lambda must be greater than 1");
   if (o.baseline_limit < 0) throw Error("--baseline-limit must not be negative");
+  if (o.baseline_seeds < 1) throw Error("--baseline-seeds must be at least 1");
+  if (o.baseline_seeds > 1 && !spec.tasks.empty())
+    throw Error("--baseline-seeds: whole-body suites run the OMPL planners once per seed already (use --seeds, --baseline-limit)");
   if (o.limit < 0) throw Error("--limit must not be negative");
   if (o.seeds == 0 || o.seeds < -1) throw Error("--seeds must be at least 1");
+  if (o.order != "planner" && o.order != "problem") throw Error("--order '" + o.order + "' is unknown (planner, problem)");
   json extra_meta = json::object();
   for (const auto& kv : o.meta) {
     const auto eq = kv.find('=');
@@ -380,11 +387,30 @@ int run(const BenchOptions& o) {
         load_problem_string(problem_doc(spec, o, it.index).dump(), spec.problems, ".", o.set, o.reload ? nullptr : &cache));
   };
   // (item, planner) jobs; the OMPL planners only on the first --baseline-limit problems (or seeds).
-  std::vector<std::pair<std::size_t, std::string>> jobs;
-  for (std::size_t i = 0; i < items.size(); ++i)
+  // --order planner (default): each planner runs over all problems in turn, in the --planners order, so
+  // that a timed vcmp plan does not follow an OMPL run, whose milliseconds of memory traffic evict the
+  // caches a sub-millisecond plan then refills (lpo: vcmp's median CPU time 0.079 ms after OMPL runs,
+  // 0.058 ms after its own; docs/benchmarks.md). --order problem: every planner on a problem, then the next.
+  // With --baseline-seeds B > 1 each OMPL planner runs B times per problem (run k: repeat k), drawing on
+  // from OMPL's one random generator.
+  struct Job {
+    std::size_t item;
+    std::string planner;
+    long baseline_run;  // OMPL planners with --baseline-seeds > 1: which run; else -1
+  };
+  std::vector<Job> jobs;
+  auto add_jobs = [&](std::size_t i, const std::string& pl) {
+    if (!is_ompl(pl)) return jobs.push_back({i, pl, -1});
+    if (items[i].repeat > 0 || (o.baseline_limit > 0 && items[i].rank >= static_cast<std::size_t>(o.baseline_limit))) return;
+    for (long k = 0; k < o.baseline_seeds; ++k) jobs.push_back({i, pl, o.baseline_seeds > 1 ? k : -1});
+  };
+  if (o.order == "planner") {
     for (const auto& pl : planners)
-      if (!is_ompl(pl) || (items[i].repeat <= 0 && (o.baseline_limit == 0 || items[i].rank < static_cast<std::size_t>(o.baseline_limit))))
-        jobs.emplace_back(i, pl);
+      for (std::size_t i = 0; i < items.size(); ++i) add_jobs(i, pl);
+  } else {
+    for (std::size_t i = 0; i < items.size(); ++i)
+      for (const auto& pl : planners) add_jobs(i, pl);
+  }
 
   fs::path dir = o.out.empty() ? fs::path("bench-" + spec.name) : fs::path(o.out);
   fs::create_directories(dir);
@@ -395,10 +421,13 @@ int run(const BenchOptions& o) {
 #if defined(VCMP_HAVE_OMPL)
   baseline::seed_ompl(o.seed);  // before OMPL makes its first random generator
 #endif
-  // Warm-up (caches, OMPL's lazy initialization): one untimed run of each planner on the first problem.
+  // Warm-up (caches, OMPL's lazy initialization): one untimed run of each planner on the first problem;
+  // with --order planner the first planner to run is warmed up last.
   try {
     const auto p = load_item(items.front());
-    for (const auto& pl : planners) {
+    std::vector<std::string> warm = planners;
+    if (o.order == "planner") std::reverse(warm.begin(), warm.end());
+    for (const auto& pl : warm) {
       BenchOptions w = o;
       w.timeout = std::min(o.timeout, 1.0);
       w.baseline_timeout = std::min(o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout, 1.0);
@@ -416,8 +445,8 @@ int run(const BenchOptions& o) {
     const Item* loaded = nullptr;
     std::shared_ptr<const Problem> p;
     for (std::size_t k = next++; k < jobs.size(); k = next++) {
-      const Item& it = items[jobs[k].first];
-      const std::string& planner = jobs[k].second;
+      const Item& it = items[jobs[k].item];
+      const std::string& planner = jobs[k].planner;
       json r;
       try {
         if (!loaded || loaded->index != it.index || loaded->task != it.task) {
@@ -436,6 +465,7 @@ int run(const BenchOptions& o) {
       if (it.task >= 0) r["task"] = spec.tasks[it.task].name;
       if (it.task >= 0 || !is_ompl(planner)) r["seed"] = it.seed;  // OMPL is seeded once per run (--seed)
       if (it.repeat >= 0 && !is_ompl(planner)) r["repeat"] = it.repeat;
+      if (jobs[k].baseline_run >= 0) r["repeat"] = jobs[k].baseline_run;
       std::lock_guard<std::mutex> lock(mu);
       results << r.dump() << "\n" << std::flush;
       solved[planner] += r["solved"].get<bool>() && r["valid"].get<bool>();
@@ -470,6 +500,8 @@ int run(const BenchOptions& o) {
   meta["selection"] = "first " + std::to_string(o.first) + ", limit " + (o.limit > 0 ? std::to_string(o.limit) : std::string("none"));
   meta["robot"] = !spec.tasks.empty() ? "from the problem files" : o.robot.empty() ? "panda (built-in)" : o.robot;
   meta["planners"] = planners;
+  meta["job_order"] = o.order == "planner" ? "each planner over all problems in turn (--order planner)"
+                                           : "all planners on a problem, then the next problem (--order problem)";
   meta["problem_loading"] = o.reload ? "every problem afresh (--reload)" : "one parse per file, one robot model per run";
   meta["timeout_s"] = o.timeout;
   meta["threads"] = o.threads;
@@ -485,6 +517,10 @@ int run(const BenchOptions& o) {
     meta["ompl_interpolation"] =
         ompl_truncated(o, spec.name) ? "truncated at the range (state reached kept)" : "stock (whole geodesic, or nothing)";
     meta["ompl_timeout_s"] = o.baseline_timeout > 0 ? o.baseline_timeout : o.timeout;
+    if (o.baseline_seeds > 1)
+      meta["baseline_runs_per_problem"] = std::to_string(o.baseline_seeds) +
+                                          " (each OMPL planner; OMPL seeded once per run with --seed; speed-ups use per-problem means "
+                                          "over the successful runs)";
     if (o.baseline_limit > 0)
       meta["baseline_limit"] = std::string("OMPL planners ran on the first ") + std::to_string(o.baseline_limit) +
                                (spec.tasks.empty() ? " problems" : " seeds of each task") + " only";
@@ -523,6 +559,8 @@ const Register bench{
                       "(default 1; OMPL runs once per problem)");
        app.add_option("--baseline-limit", o->baseline_limit, "OMPL planners only on the first N problems (or seeds per task); 0: all")
            ->capture_default_str();
+       app.add_option("--baseline-seeds", o->baseline_seeds,
+                      "Panda suites: runs of each OMPL planner per problem (default 1; OMPL's one generator draws on)");
        app.add_option("--baseline-timeout", o->baseline_timeout, "Seconds per problem for the OMPL planners (default: --timeout)");
        app.add_option("--threads", o->threads, "Planner threads (one planner each)")->capture_default_str();
        app.add_option("--planners", o->planners, "vcmp, vcmp-one-stage, ompl, ompl-vcmp-projection")->capture_default_str();
@@ -540,6 +578,10 @@ const Register bench{
        app.add_flag("--reload", o->reload,
                     "Load every problem afresh (parse its file, load the robot) instead of once per run: the harness "
                     "of runs before commit 223a969, for comparing with their figures");
+       app.add_option("--order", o->order,
+                      "planner: each planner runs over all problems in turn (a vcmp plan then never follows an OMPL run); "
+                      "problem: all planners on each problem, then the next (the order before 2026-12-18 19:00 UTC)")
+           ->capture_default_str();
        app.add_flag("--stats", o->stats, "Store the vcmp planners' counters (PlannerStats) in results.jsonl as \"stats\"");
        app.add_option("-o,--out", o->out, "Output directory (default: bench-<suite>)");
        app.add_option("--set", o->set, "key=value planner setting overrides");

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -108,7 +109,8 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
   ASSERT_EQ(rs.size(), 12u);  // 3 problems x (3 vcmp runs + 1 OMPL run)
   std::set<std::uint64_t> seeds;
   std::map<long, std::vector<double>> vcmp_ms, vcmp_cpu;
-  std::map<long, double> ompl_ms, ompl_cpu;
+  std::map<long, double> ompl_ms, ompl_cpu, first_cpu;  // first_cpu: vcmp's run 0 of each problem
+  std::vector<double> first_runs, later_runs;           // CPU ms of the successful vcmp runs by order
   for (const auto& r : rs) {
     const long i = r.at("index").get<long>();
     const bool good = r.at("solved").get<bool>() && r.at("valid").get<bool>();
@@ -118,6 +120,8 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
       if (r.at("repeat").get<long>() == 0) EXPECT_EQ(seed, 1u + static_cast<std::uint64_t>(i));
       if (good) vcmp_ms[i].push_back(r.at("planning_time_ns").get<double>());
       if (good) vcmp_cpu[i].push_back(r.at("cpu_time_ns").get<double>());
+      if (good && r.at("repeat").get<long>() == 0) first_cpu[i] = r.at("cpu_time_ns").get<double>();
+      if (good) (r.at("repeat").get<long>() == 0 ? first_runs : later_runs).push_back(r.at("cpu_time_ns").get<double>() / 1e6);
       EXPECT_GT(r.at("cpu_time_ns").get<double>(), 0) << r.dump();
       // the planning interval on the CPU clock: within its wall time, and within the whole plan() call
       EXPECT_LE(r.at("cpu_time_ns").get<double>(), r.at("planning_time_ns").get<double>() + 1e5) << r.dump();
@@ -160,6 +164,30 @@ TEST(BenchSmoke, SeveralVcmpSeedsPerProblem) {
       EXPECT_NEAR(row.at("cpu_speedup_of_reference_mean").get<double>(), cpu, 1e-9 * cpu);
     }
   EXPECT_EQ(found, !mine.empty());
+  // vcmp's first runs (cold) and later runs (warm) apart: their medians, and OMPL's CPU speed-up over the first runs.
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t k = v.size();
+    return k % 2 ? v[k / 2] : (v[k / 2 - 1] + v[k / 2]) / 2;
+  };
+  ASSERT_FALSE(first_runs.empty());
+  ASSERT_FALSE(later_runs.empty());
+  double first_mine = 0, first_theirs = 0;
+  for (const auto& [i, t] : ompl_cpu)
+    if (first_cpu.count(i)) first_mine += first_cpu[i], first_theirs += t;
+  for (const auto& row : rows) {
+    if (row.at("bin") != "all") continue;
+    if (row.at("planner") == "vcmp") {
+      const auto& by = row.at("runs_by_order");
+      EXPECT_NEAR(by.at("first").at("cpu_median_ms").get<double>(), median(first_runs), 1e-12);
+      EXPECT_NEAR(by.at("later").at("cpu_median_ms").get<double>(), median(later_runs), 1e-12);
+      EXPECT_EQ(by.at("first").at("runs").get<std::size_t>(), 3u);
+      EXPECT_EQ(by.at("later").at("runs").get<std::size_t>(), 6u);
+    } else if (first_mine > 0) {
+      const double want = first_theirs / first_mine;
+      EXPECT_NEAR(row.at("cpu_speedup_by_reference_runs").at("first").at("mean").get<double>(), want, 1e-9 * want);
+    }
+  }
   std::ifstream m(dir / "meta.json");
   EXPECT_TRUE(nlohmann::json::parse(m).contains("vcmp_seeds_per_problem"));
   fs::remove_all(dir);
@@ -214,6 +242,76 @@ TEST(BenchSmoke, ReloadGivesTheSameRuns) {
   fs::remove_all(dir);
 }
 
+// --order planner (the default): every vcmp run before the first OMPL run; --order problem: both planners on
+// a problem before the next. The same vcmp plans either way (each run has its own seed).
+TEST(BenchSmoke, JobOrder) {
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_order_" + std::to_string(::getpid()));
+  std::vector<nlohmann::json> runs[2];
+  for (int by_problem = 0; by_problem < 2; ++by_problem) {
+    fs::remove_all(dir);
+    ASSERT_EQ(run("bench --suite pp --limit 3 --planners vcmp,ompl --timeout 2" + std::string(by_problem ? " --order problem" : "") +
+                  " -o " + dir.string()),
+              0);
+    runs[by_problem] = records(dir);
+    ASSERT_EQ(runs[by_problem].size(), 6u);
+    std::string order;
+    for (const auto& r : runs[by_problem]) order += r.at("planner") == "vcmp" ? 'v' : 'o';
+    EXPECT_EQ(order, by_problem ? "vovovo" : "vvvooo");
+    for (std::size_t k = 0; k < 6; ++k) {
+      const auto& r = runs[by_problem][k];
+      EXPECT_EQ(r.at("index").get<std::size_t>(), by_problem ? k / 2 : k % 3) << r.dump();
+    }
+    std::ifstream m(dir / "meta.json");
+    const std::string job_order = nlohmann::json::parse(m).at("job_order").get<std::string>();
+    EXPECT_NE(job_order.find(by_problem ? "--order problem" : "--order planner"), std::string::npos) << job_order;
+  }
+  for (const auto& a : runs[0]) {
+    if (a.at("planner") != "vcmp") continue;
+    for (const auto& b : runs[1])
+      if (b.at("planner") == "vcmp" && b.at("index") == a.at("index"))
+        for (const char* key : {"seed", "solved", "valid", "iterations", "nodes", "path_cost"}) EXPECT_EQ(a.at(key), b.at(key)) << key;
+  }
+  fs::remove_all(dir);
+}
+
+// --baseline-seeds B: B runs of OMPL per problem (repeat 0..B-1, distinct draws of its generator); the report
+// counts problems, not runs, in both_solved.
+TEST(BenchSmoke, SeveralBaselineRunsPerProblem) {
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_bseeds_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  ASSERT_EQ(run("bench --suite pp --limit 2 --planners vcmp,ompl --baseline-seeds 3 --timeout 2 -o " + dir.string()), 0);
+  const auto rs = records(dir);
+  ASSERT_EQ(rs.size(), 8u);  // 2 problems x (1 vcmp run + 3 OMPL runs)
+  std::map<long, std::set<long>> repeats;
+  std::map<long, std::set<long>> projections;
+  std::set<long> solved_by_both;
+  std::map<long, int> vcmp_ok, ompl_ok;
+  for (const auto& r : rs) {
+    const long i = r.at("index").get<long>();
+    const bool good = r.at("solved").get<bool>() && r.at("valid").get<bool>();
+    if (r.at("planner") == "vcmp") {
+      EXPECT_FALSE(r.contains("repeat")) << r.dump();
+      vcmp_ok[i] += good;
+      continue;
+    }
+    repeats[i].insert(r.at("repeat").get<long>());
+    projections[i].insert(r.at("ompl_stats").at("projections").get<long>());
+    ompl_ok[i] += good;
+  }
+  for (long i : {0L, 1L}) {
+    EXPECT_EQ(repeats[i], (std::set<long>{0, 1, 2})) << i;
+    EXPECT_GT(projections[i].size(), 1u) << "the runs of problem " << i << " drew the same numbers";
+    if (vcmp_ok[i] && ompl_ok[i]) solved_by_both.insert(i);
+  }
+  std::ifstream in(dir / "summary.json");
+  for (const auto& row : nlohmann::json::parse(in).at("suites").at("pp"))
+    if (row.at("planner") == "ompl" && row.at("bin") == "all" && !solved_by_both.empty())
+      EXPECT_EQ(row.at("both_solved").get<std::size_t>(), solved_by_both.size());
+  std::ifstream m(dir / "meta.json");
+  EXPECT_TRUE(nlohmann::json::parse(m).contains("baseline_runs_per_problem"));
+  fs::remove_all(dir);
+}
+
 TEST(BenchSmoke, ReproduceScriptQuickMode) {
   const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_quick_" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -239,6 +337,9 @@ TEST(BenchSmoke, BadOptionsExit2) {
   EXPECT_EQ(run("bench --suite plane --meta nokey"), 2);
   EXPECT_EQ(run("bench --suite plane --ompl-interpolation sideways"), 2);
   EXPECT_EQ(run("bench --suite plane --ompl-lambda 0.5"), 2);
+  EXPECT_EQ(run("bench --suite plane --order random"), 2);
+  EXPECT_EQ(run("bench --suite plane --baseline-seeds 0"), 2);
+  EXPECT_EQ(run("bench --suite bimanual --baseline-seeds 2"), 2);
 }
 
 }  // namespace

@@ -53,21 +53,26 @@ if [ $quick = 1 ]; then
   )
 else
   # Most important first. OMPL: 10 s per plane/line problem; maze and whole-body 30 s on a documented prefix
-  # (--baseline-limit). maze-seeds10: vcmp 10 seeds per problem on the first 20 maze problems (OMPL once each),
+  # (--baseline-limit). The builtin line/plane runs: 3 vcmp seeds and 3 OMPL runs per problem (with one OMPL run
+  # per problem its median moves by up to 1.9x between base seeds; docs/benchmarks.md, "Job order"). maze-seeds10: vcmp 10 seeds per problem on the first 20 maze problems (OMPL once each),
   # without simplification so that vcmp's cpu_time_ns covers planning only (docs/benchmarks.md).
   runs=(
-    "plane-builtin|--suite plane --timeout 10|ompl,ompl-vcmp-projection|"
+    "plane-builtin|--suite plane --timeout 10 --seeds 3|ompl,ompl-vcmp-projection|--baseline-seeds 3"
     "maze-builtin|--suite maze --timeout 5|ompl|--baseline-timeout 30 --baseline-limit 20"
     "maze-seeds10|--suite maze --limit 20 --seeds 10 --timeout 3 --set simplify=false|ompl|--baseline-timeout 30 --baseline-limit 20"
     "bimanual|--suite bimanual --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 3"
     "humanoid|--suite humanoid --seeds 30 --timeout 10 --planners-extra vcmp-one-stage|ompl|--baseline-timeout 30 --baseline-limit 2"
     "plane-spherized|--suite plane --timeout 10 ${spherized[*]}|ompl|"
-    "pp-builtin|--suite pp --timeout 10|ompl|"
-    "lp-builtin|--suite lp --timeout 10|ompl|"
+    "pp-builtin|--suite pp --timeout 10 --seeds 3|ompl|--baseline-seeds 3"
+    "lp-builtin|--suite lp --timeout 10 --seeds 3|ompl|--baseline-seeds 3"
     "plane_ko-builtin|--suite plane --keep-orientation --timeout 10|ompl|--baseline-limit 20"
-    "ppo-builtin|--suite ppo --timeout 10|ompl|"
-    "lpo-builtin|--suite lpo --timeout 10|ompl|"
-    "maze-spherized|--suite maze --timeout 5 ${spherized[*]}||"
+    "ppo-builtin|--suite ppo --timeout 10 --seeds 3|ompl|--baseline-seeds 3"
+    "lpo-builtin|--suite lpo --timeout 10 --seeds 3|ompl|--baseline-seeds 3"
+    "maze-spherized|--suite maze --timeout 5 ${spherized[*]}|ompl|--baseline-timeout 30 --baseline-limit 20"
+    "pp-spherized|--suite pp --timeout 10 ${spherized[*]}|ompl|"
+    "lp-spherized|--suite lp --timeout 10 ${spherized[*]}|ompl|"
+    "ppo-spherized|--suite ppo --timeout 10 ${spherized[*]}|ompl|"
+    "lpo-spherized|--suite lpo --timeout 10 ${spherized[*]}|ompl|"
   )
 fi
 

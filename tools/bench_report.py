@@ -16,8 +16,8 @@ counts as solved by it when at least one run succeeded (reference_runs_failed_on
 failed runs on the problems compared).
 With several runs per problem, the reference's rows also split its runs by order (summary key runs_by_order):
 "first" is each problem's first run (repeat 0: it follows the previous problem's runs, their path checks and this
-problem's loading, so caches hold other data: a cold run), "later" the others (each follows a plan of the same
-problem: warm). The other planners' rows then carry cpu_speedup_by_reference_runs: the three CPU speed-ups with the
+problem's loading), "later" the others (each follows a plan of the same problem; their seeds differ from the first
+run's, so the split shows the seeds' spread as well as the caches'). The other planners' rows then carry cpu_speedup_by_reference_runs: the three CPU speed-ups with the
 reference's per-problem times taken from its first runs only, or from its later runs only.
 Records with cpu_time_ns (thread CPU time of the planning_time_ns interval: vcmp's planning, OMPL's solve(); records
 before 2026-12-18: vcmp's whole plan() call)
@@ -85,12 +85,22 @@ def group_of(r):
     return f"{g}/{r['task']}" if r.get("task") else g
 
 
+def obstacle_bins(records):
+    """The records' obstacle counts, sorted; None (a record without a count) last."""
+    return sorted({r.get("obstacles", 0) for r in records}, key=lambda b: (b is None, b or 0))
+
+
+def in_order(r, order):
+    """Whether record r is among a problem's "first" runs (repeat 0 or none) or its "later" ones."""
+    return (r.get("repeat", 0) == 0) == (order == "first")
+
+
 def per_problem(records, key="planning_time_ns", runs=None):
     """index -> (mean of key in ns over the successful runs, successful runs, runs); runs: "first" (repeat 0) or
     "later" (repeat > 0) keeps only those runs."""
     by = defaultdict(list)
     for r in records:
-        if runs is None or (r.get("repeat", 0) == 0) == (runs == "first"):
+        if runs is None or in_order(r, runs):
             by[r["index"]].append(r)
     out = {}
     for i, rs in by.items():
@@ -120,15 +130,15 @@ def summarize(records, reference):
     out = {"reference": reference, "suites": {}}
     for suite in suites:
         rows = []
-        bins = sorted({r.get("obstacles", 0) for (s, _), rs in groups.items() if s == suite for r in rs})
+        bins = obstacle_bins([r for (s, _), rs in groups.items() if s == suite for r in rs])
         for planner in planners:
             rs = groups.get((suite, planner), [])
             if not rs:
                 continue
-            for b in [None] + (bins if len(bins) > 1 else []):
-                sel = [r for r in rs if b is None or r.get("obstacles", 0) == b]
+            for b in ["all"] + (bins if len(bins) > 1 else []):
+                sel = [r for r in rs if b == "all" or r.get("obstacles", 0) == b]
                 good = [r for r in sel if ok(r)]
-                row = {"planner": planner, "bin": "all" if b is None else b, "attempted": len(sel), "succeeded": len(good),
+                row = {"planner": planner, "bin": "unknown" if b is None else b, "attempted": len(sel), "succeeded": len(good),
                        "success_rate": len(good) / len(sel) if sel else 0.0}
                 row.update(stats([r["planning_time_ns"] / 1e6 for r in good]))
                 has_cpu = bool(good) and all("cpu_time_ns" in r for r in good)
@@ -138,36 +148,30 @@ def summarize(records, reference):
                 costs = [r.get("simplified_cost") for r in good if r.get("simplified_cost") is not None]
                 row["mean_simplified_cost"] = sum(costs) / len(costs) if costs else None
                 row["std_simplified_cost"] = std(costs)
-                repeated = b is None and planner == reference and any(r.get("repeat", 0) > 0 for r in rs)
+                repeated = b == "all" and planner == reference and any(r.get("repeat", 0) > 0 for r in rs)
                 if repeated and has_cpu:
                     row["runs_by_order"] = {}
                     for order in ("first", "later"):
-                        part = [r for r in good if (r.get("repeat", 0) == 0) == (order == "first")]
+                        part = [r for r in good if in_order(r, order)]
                         c = stats([r["cpu_time_ns"] / 1e6 for r in part])
-                        row["runs_by_order"][order] = {"runs": len([r for r in sel if (r.get("repeat", 0) == 0) == (order == "first")]),
+                        row["runs_by_order"][order] = {"runs": sum(in_order(r, order) for r in sel),
                                                        "succeeded": len(part), "cpu_median_ms": c["median_ms"],
                                                        "cpu_mean_ms": c["mean_ms"]}
-                if planner != reference and (suite, reference) in groups and b is None:
+                if planner != reference and (suite, reference) in groups and b == "all":
                     ref = per_problem(groups[(suite, reference)])
                     own = per_problem(rs)
                     both = sorted(i for i, (t, _, _) in own.items() if t is not None and i in ref and ref[i][0] is not None)
                     if both:
-                        mine = sorted(own[i][0] for i in both)
-                        theirs = sorted(ref[i][0] for i in both)
                         row["both_solved"] = len(both)
-                        row["speedup_of_reference_median"] = percentile(mine, 0.5) / max(percentile(theirs, 0.5), 1)
-                        row["speedup_of_reference_mean"] = (sum(mine) / len(mine)) / max(sum(theirs) / len(theirs), 1)
-                        row["speedup_per_problem_median"] = percentile(sorted(own[i][0] / max(ref[i][0], 1) for i in both), 0.5)
+                        (row["speedup_of_reference_median"], row["speedup_of_reference_mean"],
+                         row["speedup_per_problem_median"]) = speedups(own, ref, both)
                         row["reference_runs_on_both"] = sum(ref[i][2] for i in both)
                         row["reference_runs_failed_on_both"] = sum(ref[i][2] - ref[i][1] for i in both)
                         ref_rs = [r for r in groups[(suite, reference)] if ok(r)]
                         if has_cpu and ref_rs and all("cpu_time_ns" in r for r in ref_rs):
                             rc, oc = per_problem(groups[(suite, reference)], "cpu_time_ns"), per_problem(rs, "cpu_time_ns")
-                            mine = sorted(oc[i][0] for i in both)
-                            theirs = sorted(rc[i][0] for i in both)
-                            row["cpu_speedup_of_reference_median"] = percentile(mine, 0.5) / max(percentile(theirs, 0.5), 1)
-                            row["cpu_speedup_of_reference_mean"] = (sum(mine) / len(mine)) / max(sum(theirs) / len(theirs), 1)
-                            row["cpu_speedup_per_problem_median"] = percentile(sorted(oc[i][0] / max(rc[i][0], 1) for i in both), 0.5)
+                            (row["cpu_speedup_of_reference_median"], row["cpu_speedup_of_reference_mean"],
+                             row["cpu_speedup_per_problem_median"]) = speedups(oc, rc, both)
                             if any(r.get("repeat", 0) > 0 for r in groups[(suite, reference)]):
                                 row["cpu_speedup_by_reference_runs"] = {}
                                 for order in ("first", "later"):
@@ -233,9 +237,9 @@ def report_md(summary, meta):
         order_rows = [r for r in cpu_rows if "runs_by_order" in r]
         if order_rows:
             others = [r for r in cpu_rows if "cpu_speedup_by_reference_runs" in r]
-            lines += [f"{ref}'s runs by order: the first run of each problem (cold: after the previous problem's runs, their "
-                      "path checks and this problem's loading) and the later ones (warm: each after a plan of the same "
-                      "problem). CPU time; speed-ups with only those runs of " + ref + ":", "",
+            lines += [f"{ref}'s runs by order: the first run of each problem (after the previous problem's runs, their path "
+                      "checks and this problem's loading) and the later ones (each after a plan of the same problem, with "
+                      "other seeds). CPU time; speed-ups with only those runs of " + ref + ":", "",
                       "| " + " | ".join(["runs", "succeeded", "CPU median ms", "CPU mean ms"] +
                                         [f"CPU speed-up over {o['planner']} (median / mean; per problem)" for o in others]) + " |",
                       "|---|---|---|---|" + "---|" * len(others)]
@@ -262,19 +266,19 @@ def plot(records, out_dir):
     for ax, suite in zip(axes[0], suites):
         rs = [r for r in records if group_of(r) == suite]
         planners = sorted({r["planner"] for r in rs})
-        bins = sorted({r.get("obstacles", 0) for r in rs})
+        bins = obstacle_bins(rs)
         binned = len(bins) > 1 and len(bins) <= 4
         styles = ["-", "--", ":", "-."]
         for pi, planner in enumerate(planners):
-            for bi, b in enumerate(bins if binned else [None]):
-                sel = [r for r in rs if r["planner"] == planner and (b is None or r.get("obstacles", 0) == b)]
+            for bi, b in enumerate(bins if binned else ["all"]):
+                sel = [r for r in rs if r["planner"] == planner and (b == "all" or r.get("obstacles", 0) == b)]
                 if not sel:
                     continue
                 t = sorted(r["planning_time_ns"] / 1e6 for r in sel if ok(r))
                 if not t:
                     continue
                 y = [(i + 1) / len(sel) for i in range(len(t))]
-                label = planner if b is None else f"{planner}, {b} obstacles"
+                label = planner if b == "all" else f"{planner}, {'unknown' if b is None else b} obstacles"
                 ax.step(t, y, where="post", color=f"C{pi}", linestyle=styles[bi % len(styles)], label=label)
         ax.set_xscale("log")
         ax.set_ylim(0, 1.02)

@@ -21,6 +21,7 @@
 
 #include "command.hpp"
 #include "vcmp/io/problem.hpp"
+#include "vcmp/io/scene.hpp"
 #include "vcmp/whole_body/quasi_static.hpp"
 #include "vcmp/whole_body/suites.hpp"
 #if defined(VCMP_HAVE_OMPL)
@@ -126,17 +127,27 @@ SuiteSpec suite_spec(const BenchOptions& o) {
   return {fs::path(o.problems).stem().string(), o.format, o.problems, o.scene};
 }
 
-std::size_t count_problems(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw Error("cannot read problem file '" + file + "'");
+// The obstacle count of each problem in the file, read without loading the problems (a record of a
+// problem that cannot be loaded, e.g. with an invalid start for this robot, still has its bin):
+// plane/line problems list their cuboids, the maze problems share the scene's obstacles.
+std::vector<long> obstacle_counts(const SuiteSpec& s) {
+  std::ifstream in(s.problems);
+  if (!in) throw Error("cannot read problem file '" + s.problems + "'");
   json j;
   try {
     in >> j;
   } catch (const std::exception& e) {
-    throw Error(file + ": malformed JSON: " + e.what());
+    throw Error(s.problems + ": malformed JSON: " + e.what());
   }
-  if (!j.is_array()) throw Error(file + ": expected a JSON array of problems");
-  return j.size();
+  if (!j.is_array()) throw Error(s.problems + ": expected a JSON array of problems");
+  const long scene = s.format == "mcvamp-maze" ? static_cast<long>(load_scene_file(s.scene).size()) : -1;
+  std::vector<long> out;
+  for (const json& p : j)
+    out.push_back(scene >= 0 ? scene
+                  : p.is_object() && p.contains("cuboid_obstacles") && p["cuboid_obstacles"].is_array()
+                      ? static_cast<long>(p["cuboid_obstacles"].size())
+                      : -1);  // malformed: the loader names the fault
+  return out;
 }
 
 json problem_doc(const SuiteSpec& s, const BenchOptions& o, std::size_t index) {
@@ -162,6 +173,7 @@ struct Item {
   int task = -1;           // whole-body: index into SuiteSpec::tasks
   std::uint64_t seed = 0;  // vcmp planners' seed
   long repeat = -1;        // Panda suites with --seeds N > 1: which of the N vcmp runs (the OMPL planners run at 0 only)
+  long obstacles = -1;     // Panda suites: the problem's obstacle count from its file (-1: not known)
 };
 
 bool is_ompl(const std::string& planner) { return planner.rfind("ompl", 0) == 0; }
@@ -366,7 +378,8 @@ int run(const BenchOptions& o) {
             {static_cast<std::size_t>(k), static_cast<std::size_t>(k), static_cast<int>(t), o.seed + static_cast<std::uint64_t>(k)});
     }
   } else {
-    const std::size_t total = count_problems(spec.problems);
+    const std::vector<long> obstacles = obstacle_counts(spec);
+    const std::size_t total = obstacles.size();
     if (o.first < 0 || static_cast<std::size_t>(o.first) >= total)
       throw Error("--first " + std::to_string(o.first) + " is outside the " + std::to_string(total) + " problems of " + spec.problems);
     std::size_t end = total;
@@ -376,7 +389,7 @@ int run(const BenchOptions& o) {
     const long repeats = o.seeds < 0 ? 1 : o.seeds;
     for (std::size_t i = o.first; i < end; ++i)
       for (long k = 0; k < repeats; ++k)
-        items.push_back({i, i - o.first, -1, o.seed + i + static_cast<std::uint64_t>(k) * total, repeats > 1 ? k : -1});
+        items.push_back({i, i - o.first, -1, o.seed + i + static_cast<std::uint64_t>(k) * total, repeats > 1 ? k : -1, obstacles[i]});
   }
   // The problems of a suite file share one parse of it and one robot model, as a program that plans
   // in many scenes loads its robot once (and no multi-megabyte parse runs between two timed plans).
@@ -456,7 +469,7 @@ int run(const BenchOptions& o) {
         }
         r = run_one(planner, *p, o, spec, it.index, it.seed);
       } catch (const Error& e) {  // start or goal invalid for this robot model: attempted, unsolved
-        r = {{"planner", planner}, {"index", it.index},    {"obstacles", nullptr},
+        r = {{"planner", planner}, {"index", it.index},    {"obstacles", it.obstacles >= 0 ? json(it.obstacles) : json(nullptr)},
              {"solved", false},    {"valid", false},       {"planning_time_ns", 0},
              {"iterations", 0},    {"path_cost", nullptr}, {"simplified_cost", nullptr},
              {"reason", e.what()}};
@@ -494,9 +507,10 @@ int run(const BenchOptions& o) {
     meta["seeds_per_task"] = o.seeds < 0 ? 30 : o.seeds;
   }
   if (spec.tasks.empty() && o.seeds > 1)
-    meta["vcmp_seeds_per_problem"] = std::to_string(o.seeds) +
-                                     " (run k of problem i: seed --seed + i + k * problems in the file; OMPL planners once per problem; "
-                                     "speed-ups compare per-problem means over the successful runs)";
+    meta["vcmp_seeds_per_problem"] =
+        std::to_string(o.seeds) +
+        " (run k of problem i: seed --seed + i + k * problems in the file; OMPL planners --baseline-seeds times per problem; "
+        "speed-ups compare per-problem means over the successful runs)";
   meta["selection"] = "first " + std::to_string(o.first) + ", limit " + (o.limit > 0 ? std::to_string(o.limit) : std::string("none"));
   meta["robot"] = !spec.tasks.empty() ? "from the problem files" : o.robot.empty() ? "panda (built-in)" : o.robot;
   meta["planners"] = planners;
@@ -556,7 +570,7 @@ const Register bench{
        app.add_option("--first", o->first, "Index of the first problem (whole-body suites: first task)");
        app.add_option("--seeds", o->seeds,
                       "Whole-body suites: seeds per task (default 30); other suites: vcmp runs per problem, each its own seed "
-                      "(default 1; OMPL runs once per problem)");
+                      "(default 1; OMPL runs --baseline-seeds times per problem)");
        app.add_option("--baseline-limit", o->baseline_limit, "OMPL planners only on the first N problems (or seeds per task); 0: all")
            ->capture_default_str();
        app.add_option("--baseline-seeds", o->baseline_seeds,
@@ -580,7 +594,7 @@ const Register bench{
                     "of runs before commit 223a969, for comparing with their figures");
        app.add_option("--order", o->order,
                       "planner: each planner runs over all problems in turn (a vcmp plan then never follows an OMPL run); "
-                      "problem: all planners on each problem, then the next (the order before 2026-12-18 19:00 UTC)")
+                      "problem: all planners on each problem, then the next (the order before commit 4af77a3)")
            ->capture_default_str();
        app.add_flag("--stats", o->stats, "Store the vcmp planners' counters (PlannerStats) in results.jsonl as \"stats\"");
        app.add_option("-o,--out", o->out, "Output directory (default: bench-<suite>)");

@@ -304,11 +304,48 @@ TEST(BenchSmoke, SeveralBaselineRunsPerProblem) {
     if (vcmp_ok[i] && ompl_ok[i]) solved_by_both.insert(i);
   }
   std::ifstream in(dir / "summary.json");
-  for (const auto& row : nlohmann::json::parse(in).at("suites").at("pp"))
-    if (row.at("planner") == "ompl" && row.at("bin") == "all" && !solved_by_both.empty())
-      EXPECT_EQ(row.at("both_solved").get<std::size_t>(), solved_by_both.size());
+  const auto summary = nlohmann::json::parse(in);
+  ASSERT_FALSE(solved_by_both.empty());  // two problems without cubes
+  int rows = 0;
+  for (const auto& row : summary.at("suites").at("pp")) {
+    if (row.at("planner") != "ompl" || row.at("bin") != "all") continue;
+    ++rows;
+    EXPECT_EQ(row.at("both_solved").get<std::size_t>(), solved_by_both.size());
+  }
+  EXPECT_EQ(rows, 1);
   std::ifstream m(dir / "meta.json");
   EXPECT_TRUE(nlohmann::json::parse(m).contains("baseline_runs_per_problem"));
+  fs::remove_all(dir);
+}
+
+// A problem whose goal is invalid for the robot model (lpo problem 27: panda_link5 of the spherized Panda touches a
+// cube at the goal) counts as attempted and unsolved, in its obstacle bin, and the report is still written.
+TEST(BenchSmoke, InvalidEndpointIsAnUnsolvedAttempt) {
+  const fs::path dir = fs::temp_directory_path() / ("vcmp_bench_smoke_invalid_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string robot = std::string(" --robot ") + VCMP_SHARED_DIR + "/robots/panda/panda_spherized.urdf --srdf " + VCMP_SHARED_DIR +
+                            "/robots/panda/panda.srdf";
+  ASSERT_EQ(run("bench --suite lpo --first 26 --limit 2 --planners vcmp --timeout 2" + robot + " -o " + dir.string()), 0);
+  std::ifstream suite(std::string(VCMP_SOURCE_DIR) + "/examples/benchmarks/lines_held.json");
+  const auto problems = nlohmann::json::parse(suite);
+  const auto rs = records(dir);
+  ASSERT_EQ(rs.size(), 2u);
+  for (const auto& r : rs) {
+    const auto i = r.at("index").get<std::size_t>();
+    EXPECT_EQ(r.at("obstacles").get<std::size_t>(), problems.at(i).at("cuboid_obstacles").size()) << r.dump();
+    if (i != 27) continue;
+    EXPECT_FALSE(r.at("solved").get<bool>());
+    EXPECT_FALSE(r.at("valid").get<bool>());
+    EXPECT_NE(r.at("reason").get<std::string>().find("goal is invalid"), std::string::npos) << r.dump();
+  }
+  std::ifstream in(dir / "summary.json");
+  ASSERT_TRUE(in);
+  std::size_t attempted = 0;
+  const auto summary = nlohmann::json::parse(in);
+  for (const auto& row : summary.at("suites").at("lpo"))
+    if (row.at("bin") == "all") attempted = row.at("attempted").get<std::size_t>();
+  EXPECT_EQ(attempted, 2u);
+  EXPECT_TRUE(fs::exists(dir / "report.md"));
   fs::remove_all(dir);
 }
 

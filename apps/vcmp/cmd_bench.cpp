@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "command.hpp"
+#include "vcmp/io/constraints.hpp"
 #include "vcmp/io/problem.hpp"
 #include "vcmp/io/scene.hpp"
 #include "vcmp/whole_body/quasi_static.hpp"
@@ -131,22 +132,14 @@ SuiteSpec suite_spec(const BenchOptions& o) {
 // problem that cannot be loaded, e.g. with an invalid start for this robot, still has its bin):
 // plane/line problems list their cuboids, the maze problems share the scene's obstacles.
 std::vector<long> obstacle_counts(const SuiteSpec& s) {
-  std::ifstream in(s.problems);
-  if (!in) throw Error("cannot read problem file '" + s.problems + "'");
-  json j;
-  try {
-    in >> j;
-  } catch (const std::exception& e) {
-    throw Error(s.problems + ": malformed JSON: " + e.what());
-  }
+  const json j = read_json_file(s.problems);
   if (!j.is_array()) throw Error(s.problems + ": expected a JSON array of problems");
-  const long scene = s.format == "mcvamp-maze" ? static_cast<long>(load_scene_file(s.scene).size()) : -1;
+  if (s.format == "mcvamp-maze") return std::vector<long>(j.size(), static_cast<long>(load_scene_file(s.scene).size()));
   std::vector<long> out;
-  for (const json& p : j)
-    out.push_back(scene >= 0 ? scene
-                  : p.is_object() && p.contains("cuboid_obstacles") && p["cuboid_obstacles"].is_array()
-                      ? static_cast<long>(p["cuboid_obstacles"].size())
-                      : -1);  // malformed: the loader names the fault
+  for (const json& p : j) {
+    const bool listed = p.is_object() && p.contains("cuboid_obstacles") && p["cuboid_obstacles"].is_array();
+    out.push_back(listed ? static_cast<long>(p["cuboid_obstacles"].size()) : -1);  // else the loader names the fault
+  }
   return out;
 }
 
@@ -401,9 +394,9 @@ int run(const BenchOptions& o) {
   };
   // (item, planner) jobs; the OMPL planners only on the first --baseline-limit problems (or seeds).
   // --order planner (default): each planner runs over all problems in turn, in the --planners order, so
-  // that a timed vcmp plan does not follow an OMPL run, whose milliseconds of memory traffic evict the
-  // caches a sub-millisecond plan then refills (lpo: vcmp's median CPU time 0.079 ms after OMPL runs,
-  // 0.058 ms after its own; docs/benchmarks.md). --order problem: every planner on a problem, then the next.
+  // that a timed vcmp plan does not follow an OMPL run, whose memory traffic evicts the caches a
+  // sub-millisecond plan then refills (docs/benchmarks.md, "Job order"). --order problem: every planner
+  // on a problem, then the next.
   // With --baseline-seeds B > 1 each OMPL planner runs B times per problem (run k: repeat k), drawing on
   // from OMPL's one random generator.
   struct Job {
@@ -593,7 +586,7 @@ const Register bench{
                     "Load every problem afresh (parse its file, load the robot) instead of once per run: the harness "
                     "of runs before commit 223a969, for comparing with their figures");
        app.add_option("--order", o->order,
-                      "planner: each planner runs over all problems in turn (a vcmp plan then never follows an OMPL run); "
+                      "planner: each planner runs over all problems in turn (vcmp's plans follow vcmp runs, not OMPL's); "
                       "problem: all planners on each problem, then the next (the order before commit 4af77a3)")
            ->capture_default_str();
        app.add_flag("--stats", o->stats, "Store the vcmp planners' counters (PlannerStats) in results.jsonl as \"stats\"");
